@@ -22,16 +22,33 @@ def independently_valid(q, goal=(22.0, 22.0), tol=0.1):
     return error <= tol and not arm_hits_polygons(points, POLYGONS) and not arm_self_intersects(points)
 
 
+@pytest.mark.parametrize("swarm_tol", ["auto", "tol"])
 @pytest.mark.parametrize("method", METHODS)
-def test_every_method_finds_a_verified_configuration_in_the_two_obstacle_scene(planar5, method):
+def test_every_method_finds_a_verified_configuration_in_the_two_obstacle_scene(planar5, method, swarm_tol):
     for seed in range(3):
-        p = aw.plan(planar5, (22, 22), aw.paper_scene(2), method=method, seed=seed)
+        p = aw.plan(planar5, (22, 22), aw.paper_scene(2), method=method, seed=seed, swarm_tol=swarm_tol)
         assert p.success and p.status == "converged", p.message
         assert independently_valid(p.q)
         assert p.error <= p.swarm_error
         assert p.swarm_success == (p.swarm_error <= 0.1)  # DE may need the polish to finish
-        assert p.clearance > 0 and p.iterations >= 1 and p.evaluations >= 60
+        assert p.clearance > 0 and p.evaluations >= 60
         assert len(p.history) == p.iterations + 1
+        # the swarm stopped at its hand-over cost: reach / 10 = 5 ("auto"), or the tolerance
+        handover = 5.0 if swarm_tol == "auto" else 0.1
+        assert p.history[-1] <= handover or len(p.history) == 501  # or the swarm ran all 500 iterations
+
+
+def test_auto_hands_over_at_a_tenth_of_the_reach_and_means_tol_without_polish(planar5):
+    goal, scene = (22, 22), aw.paper_scene(2)
+    auto = aw.plan(planar5, goal, scene, seed=3, path=False)
+    coarse = aw.plan(planar5, goal, scene, seed=3, path=False, swarm_tol=0.1 * planar5.reach)
+    np.testing.assert_array_equal(auto.q, coarse.q)
+    assert auto.iterations == coarse.iterations and auto.evaluations == coarse.evaluations
+    raw = aw.plan(planar5, goal, scene, seed=3, path=False, polish=False)
+    paper = aw.plan(planar5, goal, scene, seed=3, path=False, polish=False, swarm_tol="tol")
+    np.testing.assert_array_equal(raw.q, paper.q)
+    assert raw.swarm_success and raw.swarm_error <= 0.1  # without a polish the swarm must finish alone
+    assert auto.evaluations < paper.evaluations  # the hand-over saves swarm iterations
 
 
 def test_the_same_seed_gives_the_same_plan_and_other_seeds_differ(planar5):
@@ -46,7 +63,7 @@ def test_the_same_seed_gives_the_same_plan_and_other_seeds_differ(planar5):
 def test_polish_never_worsens_the_answer_nor_makes_it_collide(planar5):
     for seed in range(15):
         raw = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=seed, polish=False, path=False)
-        fine = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=seed, polish=True, path=False)
+        fine = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=seed, polish=True, path=False, swarm_tol="tol")
         np.testing.assert_array_equal(raw.q, fine.q) if not fine.polished else None
         assert fine.error <= raw.error
         assert fine.swarm_error == pytest.approx(raw.error)  # the paper's number is the swarm's
@@ -106,6 +123,8 @@ def test_stopping_on_the_iteration_budget_is_reported_as_max_iter(planar5):
     (dict(goal=(22, 22), method="ga"), "unknown method 'ga'; valid choices: de, pso-w"),
     (dict(goal=(22, 22), penalty="soft"), "unknown penalty 'soft'"),
     (dict(goal=(22, 22), tol=0.0), "tol must be a finite number > 0"),
+    (dict(goal=(22, 22), swarm_tol="coarse"), "unknown swarm_tol 'coarse'; valid choices: auto, tol"),
+    (dict(goal=(22, 22), swarm_tol=-1.0), "swarm_tol must be 'auto', 'tol' or a finite number > 0"),
 ])
 def test_bad_input_is_a_value_error_naming_the_problem(planar5, kwargs, match):
     with pytest.raises(ValueError, match=match) as info:

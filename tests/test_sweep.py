@@ -90,7 +90,8 @@ def test_rows_cover_the_grid_times_runs_with_common_random_numbers(reference, pl
     assert [r.seed for r in rows] == [task_seed(0, k) for k in range(RUNS)] * 2
     # any row can be replayed alone with plan()
     row = rows[RUNS + 3]
-    p = aw.plan(planar5, (22, 22), scene, method="pso-c", seed=row.seed, path=False, params=row.params)
+    p = aw.plan(planar5, (22, 22), scene, method="pso-c", seed=row.seed, path=False, params=row.params,
+                swarm_tol="tol")
     assert (p.success, p.swarm_error, p.iterations, p.evaluations) == (row.success, row.swarm_error,
                                                                         row.iterations, row.evaluations)
 
@@ -117,7 +118,7 @@ def test_the_same_sweep_gives_identical_rows_in_process_on_local_processes_and_o
 
 def test_a_dask_worker_killed_mid_sweep_loses_no_run_and_no_row_is_doubled(dask_local, planar5, scene):
     client = dask_local.client
-    kwargs = dict(runs=8, seed=1, max_iter=300)  # DE, mostly at its cap: ~50 ms per run, long enough to be caught
+    kwargs = dict(runs=8, seed=1, max_iter=300)  # DE to the tolerance ("tol", the sweep default), mostly at its cap: ~50 ms per run, long enough to be caught
     with Executor(workers=2, progress=False) as pool:  # identical to in-process (test above), and faster
         expected = run_sweep(planar5, scene, "de", {"mf": [0.7]}, executor=pool, **kwargs)
     box = {}

@@ -11,7 +11,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .cli_scale import add_batch_parser, add_sweep_parser
+from .cli_scale import add_batch_parser, add_sweep_parser, swarm_tol_arg
 from .errors import ArmswarmError, UnknownChoiceError
 from .library import load_robot, robot_catalogue, robot_names
 from .optim import METHODS
@@ -37,8 +37,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
     options = {k: v for k, v in (("pop_size", args.pop_size), ("max_iter", args.max_iter)) if v is not None}
     result = plan(robot, args.goal, scene, method=args.method, start=args.start, tol=args.tol, rot_tol=args.rot_tol,
-                  seed=args.seed,
-                  penalty=args.penalty, polish=not args.no_polish, **options)
+                  seed=args.seed, penalty=args.penalty, polish=not args.no_polish, swarm_tol=args.swarm_tol,
+                  **options)
     html = result.save_html(args.html, swarm=not args.no_swarm) if args.html else None
     if args.json:
         print(json.dumps({**result.to_dict(), "html": None if html is None else str(html)}))
@@ -116,6 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start", type=float, nargs="+", default=None, metavar="Q", help="start configuration (rad)")
     p.add_argument("--penalty", default="paper", choices=("paper", "clearance"))
     p.add_argument("--no-polish", action="store_true", help="report the swarm's answer without local polish")
+    p.add_argument("--swarm-tol", type=swarm_tol_arg, default="auto", metavar="auto|tol|COST",
+                   help="goal cost at which the swarm hands over to the polish: auto (default, reach / 10), tol "
+                        "(the swarm alone meets the tolerance, as in the paper) or a number")
     p.add_argument("--pop-size", type=int, default=None)
     p.add_argument("--max-iter", type=int, default=None)
     p.add_argument("--rot-tol", type=float, default=None, help="orientation tolerance of a pose goal (rad)")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -31,6 +32,19 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def swarm_tol_arg(text: str) -> float | str:
+    """``--swarm-tol``: ``auto``, ``tol`` or a number > 0 (see ``swarm_tol`` in :func:`armswarm.plan`)."""
+    if text in ("auto", "tol"):
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected auto, tol or a number > 0, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected auto, tol or a number > 0, got {text!r}")
     return value
 
 
@@ -104,7 +118,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     with _executor(args) as ex:
         result = run_sweep(robot, scene, args.method, grid, runs=args.runs, seed=args.seed, goal=args.goal,
                            tol=args.tol, penalty=args.penalty, pop_size=args.pop_size, max_iter=args.max_iter,
-                           skip_invalid=args.skip_invalid, executor=ex)
+                           swarm_tol=args.swarm_tol, skip_invalid=args.skip_invalid, executor=ex)
     written = [result.write_csv(out)]
     if png is not None:
         written.append(result.plot(png))
@@ -133,6 +147,10 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     _add_problem_args(p)
     p.add_argument("--goal", type=float, nargs="+", default=[22.0, 22.0], metavar="X",
                    help="goal position X Y [Z] (default: the paper's 22 22)")
+    p.add_argument("--swarm-tol", type=swarm_tol_arg, default="tol", metavar="auto|tol|COST",
+                   help="goal cost at which the swarm hands over to the polish (default tol: the swarm alone "
+                        "must meet the tolerance, as in the paper, so its success and loop count measure "
+                        "the parameters)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUES",
                    help="a parameter of the method's preset and its values: c1=2.0,2.4,2.8 or c1=2:4:0.5 "
                         "(inclusive range); repeat for a grid (de: mf, cf; pso-w: c1, c2, w_start, w_end, w_iters; "

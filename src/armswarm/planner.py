@@ -9,6 +9,7 @@ answer is re-checked independently (tip error recomputed by forward kinematics, 
 from __future__ import annotations
 
 import math
+from numbers import Real
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +40,10 @@ from .scene import ObstacleLike, Scene, as_scene
 PAPER_SINGULARITY_BAND_DEG = 2.5
 # The polish aims this far below the reach (the issue's 1e-6 of the arm's reach).
 POLISH_TOL_PER_REACH = 1e-9
+# swarm_tol="auto": the swarm hands over to the polish at this goal cost per unit of reach
+# (5 for the paper's arm, 0.11 m for a Panda), never below the tolerances themselves.
+HANDOVER_PER_REACH = 0.1
+SWARM_TOL_MODES = ("auto", "tol")
 
 STATUSES = ("converged", "max_iter", "unreachable", "infeasible", "no_path")
 
@@ -290,7 +295,7 @@ def plan(
     singularity_band_deg: float | None = None,
     self_collision: bool = True,
     search_geometry: str = "auto",
-    swarm_tol: float | None = None,
+    swarm_tol: float | str = "auto",
     path: bool = True,
     path_max_iter: int = 3000,
     path_time_budget_s: float = 20.0,
@@ -316,8 +321,12 @@ def plan(
         self_collision: also check non-adjacent links against each other.
         search_geometry: ``"auto"`` (convex hulls of mesh links for the search, the default),
             ``"exact"`` or ``"convex"``; the answer is always verified on the exact geometry.
-        swarm_tol: goal cost at which the swarm stops (default: the tolerances themselves, as in
-            the paper). A coarser value hands over to the polish earlier (coarse-to-fine).
+        swarm_tol: goal cost at which the swarm hands over to the polish (coarse-to-fine):
+            ``"auto"`` (default) ``reach / 10`` (:data:`HANDOVER_PER_REACH`), or the tolerances
+            when ``polish=False``; ``"tol"`` the tolerances themselves (the paper's setting: the
+            swarm alone meets the goal); or a number. When the polish cannot finish from the
+            swarm's best, the next-best distinct free members are polished, then the swarm goes on
+            towards half its best cost, until ``max_iter``.
         path: also plan a certified collision-free path start -> goal configuration and time it
             (:mod:`armswarm.path`); ``success`` then requires the path. False: goal configuration only.
         path_max_iter, path_time_budget_s: RRT-Connect's budget when no straight segment is free:
@@ -352,8 +361,8 @@ def plan(
     repair = singularity_repair(robot, math.radians(band)) if band else None
     if "repair" in optimizer_options:
         raise InvalidInputError("repair is set by plan() (singularity_band_deg); pass singularity_band_deg instead")
-    if swarm_tol is not None and not (math.isfinite(swarm_tol) and swarm_tol > 0):
-        raise InvalidInputError(f"swarm_tol must be a finite number > 0, got {swarm_tol!r}")
+    swarm_stop = handover_cost(robot, target, swarm_tol, polish)
+    coarse = swarm_stop > target.swarm_target
 
     objective = GoalObjective(searcher, target.position, scene, penalty=penalty, self_collision=self_collision,
                               goal_rotation=target.rotation, rotation_weight=target.rotation_weight)
@@ -370,7 +379,7 @@ def plan(
 
     solver = Solver(objective, np.column_stack([robot.lower, robot.upper]), method, seed=seed, repair=repair,
                     **options)
-    result = solver.run(max_iter, target=target.swarm_target if swarm_tol is None else swarm_tol, callback=callback)
+    result = solver.run(max_iter, target=swarm_stop, callback=callback)
     q_best = np.asarray(result.x, dtype=float)
     swarm_error, swarm_rotation_error = target.errors(robot, q_best)
     found_free = result.fun < objective.collision_weight
@@ -381,7 +390,7 @@ def plan(
     while polish and found_free:
         q_final, _ = polish_configuration(searcher, q_best, target, scene, self_collision=self_collision)
         polished = not np.array_equal(q_final, q_best)
-        if swarm_tol is None or target.met(*target.errors(searcher, q_final)):
+        if not coarse or target.met(*target.errors(searcher, q_final)):
             break
         # Coarse-to-fine: the polish could not finish from the best; try the next-best distinct
         # free members, then ask the swarm for a better start.
@@ -449,6 +458,20 @@ def plan(
         path=None if path_info is None else path_info.path, trajectory=trajectory, path_info=path_info,
         swarm_best=swarm_best,
     )
+
+
+def handover_cost(robot: Robot, goal: Goal, swarm_tol: float | str, polish: bool = True) -> float:
+    """The goal cost at which the swarm stops (see ``swarm_tol`` in :func:`plan`)."""
+    if isinstance(swarm_tol, str):
+        if swarm_tol not in SWARM_TOL_MODES:
+            raise UnknownChoiceError("swarm_tol", swarm_tol, [*SWARM_TOL_MODES, "a number > 0"])
+        if swarm_tol == "tol" or not polish:
+            return goal.swarm_target
+        return max(goal.swarm_target, HANDOVER_PER_REACH * robot.reach)
+    if isinstance(swarm_tol, bool) or not isinstance(swarm_tol, Real) or not (
+            math.isfinite(swarm_tol) and swarm_tol > 0):
+        raise InvalidInputError(f"swarm_tol must be 'auto', 'tol' or a finite number > 0, got {swarm_tol!r}")
+    return float(swarm_tol)
 
 
 def _verify(robot: Robot, scene: Scene, q: np.ndarray, goal: Goal, self_collision: bool):

@@ -1,7 +1,8 @@
 """Parameter sweeps: a Cartesian grid of one method's hyper-parameters x seeded runs.
 
 Every (grid point, run) is one task, ``plan(robot, goal, scene, method=..., params=point,
-seed=task_seed(seed, run), path=False)`` (the paper's problem is the goal configuration), run on an
+seed=task_seed(seed, run), path=False, swarm_tol="tol")`` (the paper's problem is the goal
+configuration, and the swarm alone must meet the tolerance), run on an
 :class:`~armswarm.executor.Executor`, so the rows are identical in this process, on local worker
 processes and on Dask.
 
@@ -9,7 +10,7 @@ Seeding: a run's seed depends on the sweep's ``seed`` and the run index only, no
 (common random numbers): run ``r`` of every grid point starts from the same random stream, so the
 differences between grid points are the parameters' doing, and adding values to the grid leaves
 the existing rows unchanged. Any row can be replayed alone: ``plan(..., params=<its parameters>,
-seed=<its seed>, path=False)``.
+seed=<its seed>, path=False, swarm_tol="tol")``.
 
 CSV (one row per run, sorted by grid point then run): ``method, point`` (index in the full
 Cartesian grid, first parameter varying slowest), one column per swept parameter, ``run, seed,
@@ -36,8 +37,9 @@ import numpy as np
 
 from .errors import InvalidInputError, UnknownChoiceError
 from .executor import Executor, Shared, task_seed
+from .goal import Goal
 from .optim.params import PARAM_TYPES, check_method, resolve_params
-from .planner import plan
+from .planner import handover_cost, plan
 from .robot import Robot
 from .scenarios import PAPER_GOAL
 from .scene import ObstacleLike, Scene, as_scene
@@ -170,6 +172,7 @@ class SweepProblem:
     penalty: str
     pop_size: int | None
     max_iter: int | None
+    swarm_tol: float | str = "tol"
 
 
 @dataclass(frozen=True)
@@ -216,7 +219,7 @@ def run_sweep_task(task: SweepTask) -> SweepRow:
     options = {k: v for k, v in (("pop_size", p.pop_size), ("max_iter", p.max_iter)) if v is not None}
     params = dict(task.params)
     result = plan(p.robot, p.goal, p.scene, method=p.method, seed=task.seed, tol=p.tol, penalty=p.penalty,
-                  path=False, params=params, **options)
+                  path=False, params=params, swarm_tol=p.swarm_tol, **options)
     return SweepRow(p.method, task.point, params, task.run, task.seed, bool(result.success),
                     bool(result.swarm_success), result.status, float(result.swarm_error), float(result.error),
                     int(result.iterations), int(result.evaluations), float(result.swarm_time_s),
@@ -354,6 +357,7 @@ def run_sweep(
     penalty: str = "paper",
     pop_size: int | None = None,
     max_iter: int | None = None,
+    swarm_tol: float | str = "tol",
     skip_invalid: bool = False,
     executor: Executor | None = None,
 ) -> SweepResult:
@@ -368,6 +372,9 @@ def run_sweep(
             the preset alone.
         runs: seeded runs per grid point; seed: the sweep's seed (>= 0), see the module docstring.
         tol, penalty, pop_size, max_iter: as for :func:`armswarm.plan` (None: the paper's defaults).
+        swarm_tol: where the swarm hands over to the polish, as for :func:`armswarm.plan`; default
+            ``"tol"`` (the swarm alone must meet the tolerance, as in the paper), so that the
+            swarm's success rate and loop count measure the swept parameters.
         skip_invalid: leave out grid points the method refuses (PSO-C's c1 + c2 <= 4, ...) instead
             of raising; they are listed in ``result.skipped``.
         executor: where to run (default: this process); results do not depend on it.
@@ -387,10 +394,11 @@ def run_sweep(
         raise UnknownChoiceError("penalty", penalty, PENALTIES)
     pop_size = None if pop_size is None else _check_count(pop_size, "pop_size", 1)
     max_iter = None if max_iter is None else _check_count(max_iter, "max_iter", 1)
+    handover_cost(robot, Goal.parse(robot, goal_xyz, tol), swarm_tol)  # a bad swarm_tol fails here, not in a worker
 
     points, skipped = valid_points(method, checked, skip_invalid=skip_invalid)
     problem = Shared(SweepProblem(robot, as_scene(scene), goal_xyz, method, None if tol is None else float(tol),
-                                  penalty, pop_size, max_iter))
+                                  penalty, pop_size, max_iter, swarm_tol))
     tasks = [SweepTask(problem, index, tuple(point.items()), run, task_seed(seed, run))
              for index, point in points for run in range(runs)]
     own = executor is None

@@ -172,9 +172,8 @@ class QPSOEngine(PSOEngine):
         """PSO move for every particle, then the ``special`` rows jump to their QA point."""
         Xn = self._move(b, t, X)
         if special is not None:
-            J = self._off[b] + self.ig
-            J %= self.size
+            J = self._off[b] + self.ig  # taken modulo the swarm size ("wrap")
             q = J.shape[1]  # full-size rows of g and of the width avoid slow inner broadcasting
-            Xn[special] = qa_points(self.G[:q], self.fg, self.P.take(J, axis=0), self.fP[J],
-                                    self._r[b], self.box.W[:q])
+            Xn[special] = qa_points(self.G[:q], self.fg, self.P.take(J, axis=0, mode="wrap"),
+                                    self.fP.take(J, mode="wrap"), self._r[b], self.box.W[:q])
         return self.box.apply(Xn, self.V)
