@@ -160,6 +160,13 @@ class CollisionWorld:
         result = pin.computeCollisionsInParallel(threads, self._get_pool(), q_pin.T, True)
         return np.asarray(result, dtype=bool)
 
+    def collide_one(self, q_pin: np.ndarray) -> bool:
+        """One (model.nq,) Pinocchio configuration -> True when any pair collides (plain
+        ``computeCollisions``, no pool: the quickest call for a single configuration)."""
+        if self.n_pairs == 0:
+            return False
+        return bool(pin.computeCollisions(self.model, self._data, self.geometry, self._gdata, q_pin, True))
+
     def distance(self, q_pin: np.ndarray) -> np.ndarray:
         """(S, model.nq) -> (S,) minimum signed distance over all pairs (negative = penetration)."""
         out = np.full(len(q_pin), np.inf)

@@ -99,15 +99,23 @@ class Goal:
     def residual(self, robot: Robot, q: np.ndarray) -> np.ndarray:
         """World-frame residual: (3,) position, or (6,) position then weighted rotation (log3 of R* R^T)."""
         pose = robot.fk_pose(q)
-        dp = self.position - pose[:3, 3]
+        return self.residual_at(pose[:3, :3], pose[:3, 3])
+
+    def residual_at(self, rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
+        """:meth:`residual` of a tip at ``position`` (3,) with orientation ``rotation`` (3, 3)."""
+        dp = self.position - position
         if not self.is_pose:
             return dp
-        omega = pin.log3(self.rotation @ pose[:3, :3].T)  # rotation that takes R to R*, world frame
+        omega = pin.log3(self.rotation @ rotation.T)  # rotation that takes R to R*, world frame
         return np.concatenate([dp, self.rotation_weight * omega])
 
     def jacobian(self, robot: Robot, q: np.ndarray) -> np.ndarray:
         """Rows of the tip Jacobian matching :meth:`residual` (world-aligned, rotation rows weighted)."""
-        J = robot.tip_jacobian(q)
+        return self.jacobian_rows(robot.tip_jacobian(q))
+
+    def jacobian_rows(self, tip_jacobian: np.ndarray) -> np.ndarray:
+        """The rows of a (6, nq) world-aligned tip Jacobian that match :meth:`residual`."""
+        J = tip_jacobian
         if not self.is_pose:
             return J[:3]
         return np.vstack([J[:3], self.rotation_weight * J[3:]])

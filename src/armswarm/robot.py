@@ -383,6 +383,11 @@ class Robot:
         J = pin.computeFrameJacobian(self.model, self._data, qp, self.tip_frame_id, pin.LOCAL_WORLD_ALIGNED)
         return np.array(J)
 
+    def point_query(self, obstacles: ObstacleLike = None, *, self_collision: bool = True) -> PointQuery:
+        """Unvalidated single-configuration tip pose, Jacobian and collision calls for inner loops
+        (see :class:`PointQuery`)."""
+        return PointQuery(self, self.collision_world(obstacles, self_collision=self_collision))
+
     def _frame_id(self, frame: str) -> int:
         """Frame id by name; a link (BODY frame) wins when a joint has the same name."""
         matches = [i for i, f in enumerate(self.model.frames) if f.name == frame]
@@ -440,6 +445,40 @@ class Robot:
         """Names of the (link, obstacle-or-link) pairs in contact at one configuration."""
         arr, _ = self.as_batch(q, "q")
         return self.collision_world(obstacles).colliding_pairs(self.to_pinocchio(arr)[0])
+
+
+class PointQuery:
+    """Tip pose + Jacobian from one forward-kinematics pass, and a collision test, for one
+    configuration at a time, with no input validation (a few microseconds per call instead of ten).
+
+    Made by :meth:`Robot.point_query`; ``q`` must be a finite (nq,) float array inside the limits.
+    Used by the planner's damped-least-squares polish, which validates its start once; the public
+    :class:`Robot` methods remain the checked, batched interface (and the planner's final
+    re-check uses them, a separate code path: pooled ``computeCollisionsInParallel`` there,
+    plain ``computeCollisions`` here).
+    """
+
+    def __init__(self, robot: Robot, world: CollisionWorld):
+        self.robot = robot
+        self._model, self._data = robot.model, robot.model.createData()
+        self._fid = robot.tip_frame_id
+        self._world = world
+        self._convert = robot.to_pinocchio if robot._unbounded else None
+
+    def _pin(self, q: np.ndarray) -> np.ndarray:
+        return q if self._convert is None else self._convert(q[None, :])[0]
+
+    def pose_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rotation (3, 3), position (3,), Jacobian (6, nq), linear rows first, world-aligned) of the tip."""
+        model, data, fid = self._model, self._data, self._fid
+        pin.computeJointJacobians(model, data, self._pin(q))
+        placement = pin.updateFramePlacement(model, data, fid)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        return placement.rotation, placement.translation, J
+
+    def collides(self, q: np.ndarray) -> bool:
+        """True when the configuration touches an obstacle (or itself, if the world checks that)."""
+        return self._world.collide_one(self._pin(q))
 
 
 def _rebuild_robot(urdf_text: str, init_args: dict[str, Any]) -> Robot:
