@@ -184,6 +184,13 @@ def parse_start(robot: Robot, start: Any) -> np.ndarray:
 
 def is_planar(robot: Robot) -> bool:
     """True when every joint is revolute about one common axis (a planar arm, as in the paper)."""
+    cached = getattr(robot, "_is_planar", None)
+    if cached is None:
+        cached = robot._is_planar = _joint_axes_parallel(robot)
+    return cached
+
+
+def _joint_axes_parallel(robot: Robot) -> bool:
     axes = robot.tip_jacobian(np.clip(np.zeros(robot.nq), robot.lower, robot.upper))[3:].T
     norms = np.linalg.norm(axes, axis=1)
     if np.any(norms < 1e-9):

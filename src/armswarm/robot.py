@@ -9,6 +9,7 @@ every batched query also accepts one configuration of shape (nq,). Positions are
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import os
 import xml.etree.ElementTree as ET
@@ -121,6 +122,7 @@ class Robot:
         self.dropped_self_pairs = dropped
         self._worlds: OrderedDict[tuple[Scene, bool, float], CollisionWorld] = OrderedDict()
         self._last_world: tuple[Scene, tuple[bool, float], CollisionWorld] | None = None
+        self._point_queries: dict[int, PointQuery] = {}  # by id of their collision world
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -163,7 +165,7 @@ class Robot:
 
         return cls(planar_urdf(link_lengths, limits, link_radius=link_radius, name=name), source=f"<planar {name}>")
 
-    @property
+    @functools.cached_property
     def has_meshes(self) -> bool:
         """True when some collision geometry is a triangle mesh (slow; see :meth:`with_convex_hulls`)."""
         return any(isinstance(o.geometry, coal.BVHModelBase) for o in self.collision_model.geometryObjects)
@@ -195,7 +197,8 @@ class Robot:
         out.collision_model = hulls
         out.exact_mesh_links = sorted(exact[i].name for i in keep_mesh)
         out._data = self.model.createData()
-        out._worlds, out._last_world = OrderedDict(), None
+        out._worlds, out._last_world, out._point_queries = OrderedDict(), None, {}
+        out.__dict__.pop("has_meshes", None)  # cached for the exact geometry
         out._init_args = {**self._init_args, "convex_hulls": True}
         return out
 
@@ -386,7 +389,13 @@ class Robot:
     def point_query(self, obstacles: ObstacleLike = None, *, self_collision: bool = True) -> PointQuery:
         """Unvalidated single-configuration tip pose, Jacobian and collision calls for inner loops
         (see :class:`PointQuery`)."""
-        return PointQuery(self, self.collision_world(obstacles, self_collision=self_collision))
+        world = self.collision_world(obstacles, self_collision=self_collision)
+        query = self._point_queries.get(id(world))
+        if query is None or query._world is not world:
+            query = self._point_queries[id(world)] = PointQuery(self, world)
+            if len(self._point_queries) > _MAX_CACHED_WORLDS:
+                self._point_queries.pop(next(iter(self._point_queries)))
+        return query
 
     def _frame_id(self, frame: str) -> int:
         """Frame id by name; a link (BODY frame) wins when a joint has the same name."""

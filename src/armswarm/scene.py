@@ -410,6 +410,7 @@ class Scene:
             if not isinstance(ob, Obstacle):
                 raise SceneError(f"a Scene holds obstacles (Box, Prism, Sphere, Capsule, Mesh), got {ob!r}")
         object.__setattr__(self, "obstacles", obstacles)
+        object.__setattr__(self, "_containing", {})  # point -> obstacles_containing(point)
 
     def __iter__(self) -> Iterator[Obstacle]:
         return iter(self.obstacles)
@@ -436,8 +437,12 @@ class Scene:
 
         A point on an obstacle's surface (within 1e-9) is not inside: a base standing on a table is fine.
         """
+        key = tuple(float(x) for x in np.asarray(point, dtype=float).reshape(-1))
+        cached = self._containing.get(key)
+        if cached is not None:
+            return list(cached)  # the planner asks about the same base for every plan
         probe = coal.Sphere(1e-12)
-        where = coal.Transform3s(np.eye(3), np.asarray(point, dtype=float))
+        where = coal.Transform3s(np.eye(3), np.array(key))
         request = coal.DistanceRequest()
         names = []
         for name, obstacle in zip(self.obstacle_names(), self.obstacles):
@@ -447,6 +452,8 @@ class Scene:
                 if coal.distance(probe, where, shape, here, request, coal.DistanceResult()) < -1e-9:
                     names.append(name)
                     break
+        if len(self._containing) < 64:
+            self._containing[key] = tuple(names)
         return names
 
     def to_dict(self) -> dict[str, Any]:
