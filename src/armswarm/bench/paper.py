@@ -1,19 +1,25 @@
 """The seed paper's Tables 3, 4 and 5, regenerated: five methods x three scenes x N seeded runs.
 
-Each run is ``plan(planar5, (22, 22), paper_scene(n), method=..., seed=...)`` with the paper's
-settings (population 60, at most 500 iterations, tolerance 0.1, restart after 50 stalled loops,
-5 elites, the 2.5 deg singularity band). The paper's three measures are reported as it defines
+Each run is ``plan(planar5, (22, 22), paper_scene(n), method=..., seed=..., swarm_tol="tol")`` with
+the paper's settings (population 60, at most 500 iterations, tolerance 0.1, restart after 50 stalled
+loops, 5 elites, the 2.5 deg singularity band; the swarm alone must meet the tolerance). The paper's three measures are reported as it defines
 them, before our polish: average error, average converging time (s) and average loop count; we add
 the success rate (error <= 0.1 and collision-free after an independent re-check) and the median
 time of a whole ``plan(..., path=False)`` call (goal configuration, polish and checks; the paper
 stops at the goal configuration, so the path to it is benchmarked separately in ``path_bench``).
 The peer is ``scipy.optimize.differential_evolution(vectorized=True)``
 on the same objective, bounds, population size and stopping tolerance.
+
+:func:`speed` times the product instead: ``plan()`` with its defaults (``swarm_tol="auto"``: the
+swarm hands over to the polish at reach / 10) in the two-obstacle scene, against the same scipy
+peer and against scipy stopped at the same hand-over cost and finished by the same polish, run
+by run in one process.
 """
 
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import time
 from collections.abc import Sequence
@@ -25,8 +31,11 @@ import numpy as np
 from ..library import load_robot
 from ..objective import GoalObjective
 from ..optim import METHODS
-from ..planner import plan
+from ..goal import Goal
+from ..planner import handover_cost, plan, polish_configuration
+from ..robot import Robot
 from ..scenarios import PAPER_GOAL, paper_scene
+from ..scene import Scene
 
 SCENES = (0, 1, 2)
 SCENE_TITLES = {0: "Table 3: free space", 1: "Table 4: one obstacle", 2: "Table 5: two obstacles"}
@@ -51,6 +60,8 @@ ASSUMPTIONS = [
     "loop count = iterations until the error first met the tolerance; time = the swarm's wall time",
 ]
 PEER = "scipy-de"
+# scipy DE stopped at plan()'s default hand-over cost, then armswarm's polish (speed section only)
+PEER_HANDOVER = "scipy-de+polish"
 # Not in the paper: DE with the current best as I_r1 (DE/best/1), our documented alternative reading.
 VARIANTS: dict[str, tuple[str, dict]] = {"de-best": ("de", {"params": {"base": "best"}})}
 COLUMNS = (*METHODS, *VARIANTS, PEER)
@@ -74,51 +85,85 @@ class RunRow:
     iterations: int
     evaluations: int
     history: list[float] = field(repr=False, default_factory=list)
+    mode: str = "paper"  # "paper": the swarm alone meets the tolerance; "default": plan()'s defaults
 
 
 def task_seed(seed: int, scene: int, method: str, run: int) -> int:
     """A run's seed from the bench seed and the run's identity (never from execution order)."""
-    method_index = COLUMNS.index(method)
+    method_index = COLUMNS.index(PEER if method == PEER_HANDOVER else method)  # both scipy runs share a stream
     return int(np.random.SeedSequence([seed, scene, method_index, run]).generate_state(1)[0])
 
 
-def run_one(scene: int, method: str, run: int, seed: int) -> RunRow:
-    robot = load_robot("planar5")
+@functools.lru_cache(maxsize=None)
+def _robot() -> Robot:
+    """One planar5 for every run, as a user planning many goals keeps theirs: its collision world
+    and pool for a scene are built on the first plan (:func:`cold_start_ms` times that) and reused."""
+    return load_robot("planar5")
+
+
+@functools.lru_cache(maxsize=None)
+def _scene(scene: int) -> Scene:
+    return paper_scene(scene)
+
+
+def cold_start_ms(repeats: int = 5) -> float:
+    """Median time (ms) of the first ``plan()`` of a freshly loaded robot in the two-obstacle scene
+    (it builds the collision world and its pool), for comparison with the warm runs."""
+    times = []
+    for r in range(repeats):
+        p = plan(load_robot("planar5"), PAPER_GOAL, paper_scene(2), seed=r, path=False)
+        times.append(p.time_s)
+    return float(np.median(times) * 1e3)
+
+
+def run_one(scene: int, method: str, run: int, seed: int, mode: str = "paper") -> RunRow:
+    """One seeded run; ``mode="paper"``: the swarm alone must meet the tolerance (``swarm_tol="tol"``),
+    ``"default"``: ``plan()``'s defaults (the swarm hands over to the polish at reach / 10)."""
+    robot = _robot()
     s = task_seed(seed, scene, method, run)
-    if method == PEER:
-        return _run_scipy(robot, scene, run, s)
+    if method in (PEER, PEER_HANDOVER):
+        return _run_scipy(robot, scene, run, s, handover=method == PEER_HANDOVER, mode=mode)
     name, options = VARIANTS.get(method, (method, {}))
     # The paper's problem is the goal configuration: time it without the start -> goal path.
-    p = plan(robot, PAPER_GOAL, paper_scene(scene), method=name, seed=s, path=False, **options)
+    p = plan(robot, PAPER_GOAL, _scene(scene), method=name, seed=s, path=False,
+             swarm_tol="tol" if mode == "paper" else "auto", **options)
     return RunRow(scene, method, run, s, p.success, p.swarm_success, p.status, p.swarm_error, p.error,
-                  p.swarm_time_s, p.time_s, p.iterations, p.evaluations, [float(h) for h in p.history])
+                  p.swarm_time_s, p.time_s, p.iterations, p.evaluations, [float(h) for h in p.history], mode)
 
 
-def _run_scipy(robot, scene: int, run: int, seed: int) -> RunRow:
+def _run_scipy(robot, scene: int, run: int, seed: int, handover: bool = False, mode: str = "paper") -> RunRow:
+    """scipy DE on our objective until the best cost is <= the tolerance; with ``handover``, until it
+    is <= plan()'s default hand-over cost, then one armswarm polish (timed with it)."""
     from scipy.optimize import differential_evolution
 
-    goal = np.array([*PAPER_GOAL, 0.0])
-    sc = paper_scene(scene)
-    objective = GoalObjective(robot, goal, sc)
-    tol = 0.1
+    goal = Goal.parse(robot, PAPER_GOAL, 0.1)
+    sc = _scene(scene)
+    objective = GoalObjective(robot, goal.position, sc)
+    tol = goal.tol
+    stop_at = handover_cost(robot, goal, "auto") if handover else tol
     history: list[float] = []
 
     def stop(intermediate_result) -> bool:
         history.append(float(intermediate_result.fun))
-        return intermediate_result.fun <= tol
+        return intermediate_result.fun <= stop_at
 
     start = time.perf_counter()
     res = differential_evolution(lambda X: objective(np.ascontiguousarray(X.T)),
                                  np.column_stack([robot.lower, robot.upper]), popsize=12, maxiter=500,
                                  tol=0, atol=0, polish=False, vectorized=True, updating="deferred",
                                  seed=np.random.default_rng(seed), callback=stop)
+    q = swarm_q = np.asarray(res.x)
+    swarm_time = time.perf_counter() - start
+    if handover and res.fun < objective.collision_weight:
+        q, _ = polish_configuration(robot, swarm_q, goal, sc)
     elapsed = time.perf_counter() - start
-    q = np.asarray(res.x)
-    error = float(np.linalg.norm(robot.fk(q) - goal))
-    free = not robot.in_collision(q, sc)
-    success = error <= tol and free
-    return RunRow(scene, PEER, run, seed, success, success, "converged" if success else "max_iter", error, error,
-                  elapsed, elapsed, len(history), objective.n_evals, history)
+    swarm_error = float(np.linalg.norm(robot.fk(swarm_q) - goal.position))
+    error = float(np.linalg.norm(robot.fk(q) - goal.position))
+    success = error <= tol and not robot.in_collision(q, sc)
+    swarm_success = swarm_error <= tol and not robot.in_collision(swarm_q, sc)
+    return RunRow(scene, PEER_HANDOVER if handover else PEER, run, seed, success, swarm_success,
+                  "converged" if success else "max_iter", swarm_error, error, swarm_time, elapsed, len(history),
+                  objective.n_evals, history, mode)
 
 
 def run(runs: int = 10, seed: int = 0, methods: Sequence[str] = (*METHODS, *VARIANTS),
@@ -133,6 +178,52 @@ def run(runs: int = 10, seed: int = 0, methods: Sequence[str] = (*METHODS, *VARI
         bar.update(1)
     bar.close()
     return rows
+
+
+def speed(runs: int = 100, seed: int = 0, methods: Sequence[str] = (*METHODS, *VARIANTS), scene: int = 2,
+          progress: bool = True) -> list[RunRow]:
+    """``plan()`` with its defaults in ``scene`` for every method, and both scipy peers, interleaved
+    run by run (so the machine's noise spreads evenly over the columns)."""
+    columns = (*methods, PEER, PEER_HANDOVER)
+    bar = _progress(runs * len(columns), progress, "speed")
+    rows = []
+    for r in range(runs):
+        for m in columns:
+            rows.append(run_one(scene, m, r, seed, mode="default" if m != PEER else "paper"))
+            bar.update(1)
+    bar.close()
+    return rows
+
+
+def speed_summary(rows: Sequence[RunRow]) -> dict[str, dict[str, float]]:
+    """Per column of :func:`speed`: success rate, median / p95 time, median evaluations, speed-up."""
+    out: dict[str, dict[str, float]] = {}
+    for m in dict.fromkeys(r.method for r in rows):
+        sel = [r for r in rows if r.method == m]
+        times = np.array([r.time_s for r in sel])
+        out[m] = {"runs": len(sel), "success_rate": float(np.mean([r.success for r in sel])),
+                  "median_time_ms": float(np.median(times) * 1e3),
+                  "p95_time_ms": float(np.percentile(times, 95) * 1e3),
+                  "median_evals": float(np.median([r.evaluations for r in sel])),
+                  "median_iterations": float(np.median([r.iterations for r in sel]))}
+    if PEER in out:
+        for v in out.values():
+            v["speedup_vs_scipy"] = out[PEER]["median_time_ms"] / v["median_time_ms"]
+    return out
+
+
+def speed_markdown(rows: Sequence[RunRow]) -> str:
+    summary = speed_summary(rows)
+    lines = ["| method | what runs | success | median time per solve (ms) | p95 (ms) | median evaluations "
+             "| median iterations | speed-up vs scipy DE (median times) |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    what = {PEER: "scipy DE to the tolerance 0.1", PEER_HANDOVER: "scipy DE to cost 5, then our polish"}
+    for m, v in summary.items():
+        ratio = f"{v['speedup_vs_scipy']:.1f}x" if m != PEER and "speedup_vs_scipy" in v else ""
+        lines.append(f"| {m} | {what.get(m, 'plan() defaults')} | {v['success_rate']:.0%} "
+                     f"| {v['median_time_ms']:.2f} | {v['p95_time_ms']:.2f} | {v['median_evals']:.0f} "
+                     f"| {v['median_iterations']:.0f} | {ratio} |")
+    return "\n".join(lines)
 
 
 def _progress(total: int, enabled: bool, desc: str):
