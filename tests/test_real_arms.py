@@ -94,3 +94,25 @@ def test_panda_lite_has_the_real_pandas_kinematics(rng):
     Q = rng.uniform(lite.lower, lite.upper, size=(200, 7))
     np.testing.assert_allclose(lite.fk(Q), panda.fk(Q), atol=1e-12)
     np.testing.assert_allclose(lite.lower, panda.lower, atol=1e-4)
+
+
+@pytest.mark.parametrize("geometry", ["exact", "convex"])
+def test_the_broad_phase_gives_the_answers_of_the_exhaustive_pair_loop(arm, geometry, rng):
+    """Worlds with volumetric geometry use coal's AABB tree; it must agree with checking every pair."""
+    from armswarm.collision import CollisionWorld
+    from armswarm.planner import search_robot
+
+    robot = search_robot(arm, geometry)
+    scene = aw.load_scene("shelf")
+    world = robot.collision_world(scene)
+    assert world.broadphase
+    exhaustive = CollisionWorld(robot.model, robot.collision_model, robot._self_pairs, scene)
+    exhaustive.broadphase = False  # the plain GeometryPool over every pair
+    Q = np.ascontiguousarray(rng.uniform(arm.lower, arm.upper, size=(400 if geometry == "convex" else 150, arm.nq)))
+    hit = world.collide(Q)
+    np.testing.assert_array_equal(hit, exhaustive.collide(Q))
+    assert 0.05 < hit.mean() < 0.95  # both answers occur, so the agreement means something
+    # the single-configuration call takes the same route
+    assert [world.collide_one(q) for q in Q[:40]] == list(exhaustive.collide(Q[:40]))
+    # a margin world checks every pair: the tree would cull on the bare boxes
+    assert not robot.collision_world(scene, margin=1e-3).broadphase

@@ -234,3 +234,22 @@ def test_a_3d_mesh_arm_matches_pinocchio_called_directly(rng):
     gdata = pin.GeometryData(geom)
     by_hand = [pin.computeCollisions(model, data, geom, gdata, q, True) for q in Q]
     assert robot.in_collision(Q, [box], self_collision=False).tolist() == by_hand
+
+
+def test_zero_radius_links_are_checked_pair_by_pair_not_by_the_broad_phase(planar5, rng):
+    """coal's AABB tree never tests a box without volume (a segment link): such worlds check every pair."""
+    from geometry2d import arm_hits_polygons, arm_self_intersects, planar_chain_points
+
+    from armswarm.scenarios import PAPER_OBSTACLE_1, PAPER_OBSTACLE_2
+
+    world = planar5.collision_world(aw.paper_scene(2))
+    assert not world.broadphase
+    thick = aw.Robot.planar([10.0] * 5, link_radius=1e-3).collision_world(aw.paper_scene(2))
+    assert thick.broadphase
+    Q = rng.uniform(planar5.lower, planar5.upper, size=(300, 5))
+    expected = []
+    for q in Q:
+        points = planar_chain_points(q, np.full(5, 10.0))
+        expected.append(arm_hits_polygons(points, [PAPER_OBSTACLE_1, PAPER_OBSTACLE_2]) or arm_self_intersects(points))
+    assert 0.1 < np.mean(expected) < 0.9
+    np.testing.assert_array_equal(world.collide(Q), expected)

@@ -149,7 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
     bi.add_argument("--scene", default="shelf", help="named scene or a .toml/.json file")
     bi.add_argument("--targets", type=int, default=1000)
     bi.add_argument("--tol", type=float, default=1e-3, help="position tolerance (m)")
-    bi.add_argument("--swarm-tol", type=float, default=0.1, help="cost at which the swarm hands over to the polish")
+    bi.add_argument("--swarm-tol", type=swarm_tol_arg, default="auto", metavar="auto|tol|COST",
+                    help="goal cost at which the swarm hands over to the polish (default auto: reach / 10)")
     bi.add_argument("--seed", type=int, default=0)
     bi.add_argument("--methods", nargs="+", default=["pso-c", "qpso-c", "de-best", "dls-restarts", "scipy-de"],
                     choices=[*METHODS, "de-best", "dls-restarts", "scipy-de"])

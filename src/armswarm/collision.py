@@ -3,6 +3,14 @@
 :class:`CollisionWorld` is what :meth:`Robot.in_collision` and :meth:`Robot.clearance` run on. It is
 built once per (robot, scene) and cached by the robot. Collision pairs are every robot geometry
 against every obstacle, plus the robot's self-collision pairs (see :func:`self_collision_pairs`).
+
+Batched collision checks run on a broad phase (coal's dynamic AABB tree, through Pinocchio's
+``BroadPhaseManagerPool``) when it is safe: only pairs whose bounding boxes overlap reach the
+narrow phase, about 5x quicker for a Panda among boxes (BENCHMARKS.md), with the same answers
+(tests compare it with the exhaustive pair loop). It is not used with a ``margin`` (the tree
+culls on the bare boxes, so it could skip a pair closer than the margin) nor when a geometry's
+box has no volume (a capsule of radius 0, a flat box: the tree never tests it); those worlds
+check every pair on a ``GeometryPool``.
 """
 
 from __future__ import annotations
@@ -17,6 +25,18 @@ from .scene import Scene
 
 # Below this many configurations a second thread costs more to start than it saves (BENCHMARKS.md).
 PARALLEL_MIN_BATCH = 16
+
+
+def _boxes_have_volume(geometry: pin.GeometryModel) -> bool:
+    """True when every geometry's local bounding box has a positive extent along each axis
+    (computing the boxes, which coal's broad phase needs and does not always have)."""
+    for obj in geometry.geometryObjects:
+        shape = obj.geometry
+        shape.computeLocalAABB()
+        box = shape.aabb_local
+        if not np.all(np.asarray(box.max_) - np.asarray(box.min_) > 0):
+            return False
+    return True
 
 
 def default_threads() -> int:
@@ -143,12 +163,21 @@ class CollisionWorld:
             for k, pair in enumerate(geometry.collisionPairs):
                 both_robot = pair.second < self.n_robot_geoms
                 self._gdata.collisionRequests[k].security_margin = self.margin * (2.0 if both_robot else 1.0)
-        self._pool: pin.GeometryPool | None = None
+        self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
+        self.broadphase = self.margin == 0 and _boxes_have_volume(geometry)
 
-    def _get_pool(self) -> pin.GeometryPool:
+    def _get_pool(self) -> pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager:
         if self._pool is None:
-            self._pool = pin.GeometryPool(self.model, self.geometry, self.threads)
-            self._pool.update(self._gdata)  # the pool's datas carry the same requests (margins)
+            if self.broadphase:
+                try:
+                    self._pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
+                        self.model, self.geometry, self.threads)
+                except (RuntimeError, ValueError):  # coal refused a bounding volume: check every pair
+                    self.broadphase = False
+            if self._pool is None:
+                self._pool = pin.GeometryPool(self.model, self.geometry, self.threads)
+                self._pool.update(self._gdata)  # the pool's datas carry the same requests (margins)
+            # (a broad-phase world has no margin: its pool's default requests are the world's)
         return self._pool
 
     def collide(self, q_pin: np.ndarray) -> np.ndarray:
@@ -161,10 +190,12 @@ class CollisionWorld:
         return np.asarray(result, dtype=bool)
 
     def collide_one(self, q_pin: np.ndarray) -> bool:
-        """One (model.nq,) Pinocchio configuration -> True when any pair collides (plain
-        ``computeCollisions``, no pool: the quickest call for a single configuration)."""
+        """One (model.nq,) Pinocchio configuration -> True when any pair collides (the broad phase
+        when the world has one, else plain ``computeCollisions``: the quickest for few pairs)."""
         if self.n_pairs == 0:
             return False
+        if self.broadphase:
+            return bool(pin.computeCollisionsInParallel(1, self._get_pool(), q_pin[:, None], True)[0])
         return bool(pin.computeCollisions(self.model, self._data, self.geometry, self._gdata, q_pin, True))
 
     def distance(self, q_pin: np.ndarray) -> np.ndarray:

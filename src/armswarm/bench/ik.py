@@ -116,7 +116,7 @@ def scipy_de(robot: Robot, scene: Scene, goal: np.ndarray, tol: float, seed: int
 
 
 def run(robot_name: str = "panda", scene_name: str = "shelf", n_targets: int = 1000, *, tol: float = 1e-3,
-        swarm_tol: float = 0.1, seed: int = 0, methods: Sequence[str] = (*OURS, *PEERS),
+        swarm_tol: float | str = "auto", seed: int = 0, methods: Sequence[str] = (*OURS, *PEERS),
         progress: bool = True) -> list[dict]:
     """One row per (method, target): success, time, error, clearance, exact-mesh verdict."""
     from tqdm import tqdm
