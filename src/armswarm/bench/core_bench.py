@@ -56,7 +56,10 @@ def raw_calls(robot: Robot, scene: Scene):
     world = robot.collision_world(scene)
     model, geometry = robot.model, world.geometry
     data, gdata = model.createData(), pin.GeometryData(geometry)
-    pool = pin.GeometryPool(model, geometry, world.threads)
+    pool = pin.GeometryPool(model, geometry, world.threads)  # every pair, as a user would start
+    # the call armswarm makes: coal's AABB tree when the world can use one (armswarm.collision)
+    same = (pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geometry, world.threads)
+            if world.broadphase else pool)
     fid = robot.tip_frame_id
 
     def fk(Q):
@@ -67,6 +70,10 @@ def raw_calls(robot: Robot, scene: Scene):
         return out
 
     def collide(Q):
+        threads = world.threads if len(Q) >= 16 else 1
+        return pin.computeCollisionsInParallel(threads, same, Q.T, True)
+
+    def collide_pairs(Q):
         threads = world.threads if len(Q) >= 16 else 1
         return pin.computeCollisionsInParallel(threads, pool, Q.T, True)
 
@@ -80,12 +87,12 @@ def raw_calls(robot: Robot, scene: Scene):
             out[s] = gdata.distanceResults[k].min_distance
         return out
 
-    return fk, collide, collide_loop, distance
+    return fk, collide, collide_pairs, collide_loop, distance
 
 
 def _measure(label: str, robot: Robot, scene: Scene, raw, Q: np.ndarray) -> dict:
     """One table row: µs per configuration of ours and the raw calls on the same batch Q."""
-    fk, collide, collide_loop, distance = raw
+    fk, collide, collide_pairs, collide_loop, distance = raw
     S = len(Q)
     q_in = Q[0] if S == 1 else Q
     n_dist = min(S, 60 if robot.nq > 5 else 6000)  # mesh distances are slow: fewer of them
@@ -95,7 +102,9 @@ def _measure(label: str, robot: Robot, scene: Scene, raw, Q: np.ndarray) -> dict
     row["fk_raw_us"] = _median_time(lambda: fk(Q)) / S * 1e6
     row["collide_us"] = _median_time(lambda: robot.in_collision(q_in, scene)) / S * 1e6
     row["collide_raw_us"] = _median_time(lambda: collide(Q)) / S * 1e6
+    row["collide_pairs_us"] = _median_time(lambda: collide_pairs(Q)) / S * 1e6
     row["collide_loop_us"] = _median_time(lambda: collide_loop(Q)) / S * 1e6
+    row["broadphase"] = robot.collision_world(scene).broadphase
     row["clearance_us"] = _median_time(lambda: robot.clearance(Qd if S > 1 else q_in, scene)) / n_dist * 1e6
     row["clearance_raw_us"] = _median_time(lambda: distance(Qd)) / n_dist * 1e6
     return row
@@ -107,6 +116,7 @@ def run(sizes=(1, 60, 6000), seed: int = 0) -> list[dict]:
     panda = panda_robot()
     if panda is not None:
         cases.append(("panda (meshes)", panda, panda_boxes()))
+        cases.append(("panda (hulls)", panda.with_convex_hulls(), panda_boxes()))
     rows = []
     for label, robot, scene in cases:
         raw = raw_calls(robot, scene)
@@ -116,15 +126,17 @@ def run(sizes=(1, 60, 6000), seed: int = 0) -> list[dict]:
 
 
 def markdown(rows: list[dict]) -> str:
-    head = ("| robot | S | fk ours | fk raw | ratio | in_collision ours | raw parallel | ratio | raw loop "
-            "| clearance ours | raw | ratio |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    head = ("| robot | S | fk ours | fk raw | ratio | in_collision ours | raw, same call | ratio "
+            "| raw, every pair (pool) | raw loop | clearance ours | raw | ratio |\n"
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     lines = [head]
     for r in rows:
+        call = "AABB tree" if r["broadphase"] else "every pair"
         lines.append(
             f"| {r['robot']} | {r['S']} | {r['fk_us']:.2f} | {r['fk_raw_us']:.2f} | {r['fk_us'] / r['fk_raw_us']:.2f} "
-            f"| {r['collide_us']:.2f} | {r['collide_raw_us']:.2f} | {r['collide_us'] / r['collide_raw_us']:.2f} "
-            f"| {r['collide_loop_us']:.2f} | {r['clearance_us']:.2f} | {r['clearance_raw_us']:.2f} "
-            f"| {r['clearance_us'] / r['clearance_raw_us']:.2f} |")
+            f"| {r['collide_us']:.2f} | {r['collide_raw_us']:.2f} ({call}) | {r['collide_us'] / r['collide_raw_us']:.2f} "
+            f"| {r['collide_pairs_us']:.2f} | {r['collide_loop_us']:.2f} | {r['clearance_us']:.2f} "
+            f"| {r['clearance_raw_us']:.2f} | {r['clearance_us'] / r['clearance_raw_us']:.2f} |")
     return "\n".join(lines)
 
 
