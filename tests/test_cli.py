@@ -48,6 +48,17 @@ def test_bad_input_exits_2_with_a_message(capsys, args):
 def test_argparse_errors_exit_2():
     out = run_cli("plan", "--method", "ga", "--goal", "1", "2")
     assert out.returncode == 2 and "invalid choice" in out.stderr
+    out = run_cli("plan", "--swarm-tol", "coarse", "--goal", "1", "2")
+    assert out.returncode == 2 and "expected auto, tol or a number > 0, got 'coarse'" in out.stderr
+
+
+def test_swarm_tol_tol_makes_the_swarm_meet_the_tolerance_alone(capsys):
+    assert main(["plan", "--scene", "paper-2", "--goal", "22", "22", "--seed", "4", "--json", "--swarm-tol", "tol"]) == 0
+    paper = json.loads(capsys.readouterr().out)
+    assert main(["plan", "--scene", "paper-2", "--goal", "22", "22", "--seed", "4", "--json"]) == 0
+    default = json.loads(capsys.readouterr().out)
+    assert paper["swarm_success"] and paper["swarm_error"] <= 0.1
+    assert default["success"] and default["evaluations"] < paper["evaluations"]
 
 
 def test_plan_with_a_scene_file_and_a_urdf_path(tmp_path, capsys):
@@ -85,3 +96,22 @@ def test_plan_html_writes_a_self_contained_animation(tmp_path, capsys):
     text = out.read_text()
     assert "<html" in text.lower() and not re.search(r"<(script|link)[^>]+(src|href)=[\"']https?://", text)
     assert out.stat().st_size < 2_000_000
+
+
+def test_the_speed_benchmark_times_plan_defaults_against_both_scipy_peers(tmp_path):
+    from armswarm.bench import paper
+
+    rows = paper.speed(runs=2, methods=("pso-c", "qpso-w"), progress=False)
+    assert [r.method for r in rows] == ["pso-c", "qpso-w", "scipy-de", "scipy-de+polish"] * 2
+    for r in rows:
+        assert r.success and r.scene == 2
+        if r.method != "scipy-de":  # the hand-over: the search stopped at reach / 10 = 5, then the polish
+            assert r.mode == "default" and r.error < 1e-6 and r.history[-1] <= 5.0
+    # both scipy runs share one random stream: the hand-over run is the prefix of the full one
+    full, handed = rows[2], rows[3]
+    assert handed.history == full.history[:len(handed.history)] and len(handed.history) < len(full.history)
+    summary = paper.speed_summary(rows)
+    assert summary["scipy-de"]["speedup_vs_scipy"] == 1.0 and summary["pso-c"]["median_evals"] < 500
+    assert "scipy DE to cost 5, then our polish" in paper.speed_markdown(rows)
+    paths = paper.write_speed(rows, tmp_path)
+    assert len(paths["csv"].read_text().splitlines()) == 1 + 8

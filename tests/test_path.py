@@ -186,3 +186,25 @@ def test_collision_margin_counts_near_contacts(planar5, rng):
     assert np.array_equal(hit[away], d[away] < 1.0)
     with pytest.raises(ValueError, match="margin"):
         planar5.in_collision(Q[0], scene, margin=-1)
+
+
+def test_when_rrt_finds_no_path_to_one_goal_configuration_it_tries_the_next(planar5, monkeypatch):
+    import armswarm.planner as planner_module
+    from armswarm.path import PathResult
+
+    real, goals = planner_module.plan_path, []
+
+    def first_attempt_fails(robot, scene, start, goal, rng, **kw):
+        goals.append(np.array(goal))
+        if len(goals) == 1:
+            return PathResult(None, "none", 0.0, 0.0, 7, 0.0, "RRT-Connect found no collision-free path in 7 iterations")
+        return real(robot, scene, start, goal, rng, **kw)
+
+    monkeypatch.setattr(planner_module, "plan_path", first_attempt_fails)
+    start = np.radians([-67.1, 86.1, 85.7, 74.3, 51.4])  # behind obstacle 1: no straight segment
+    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=start, seed=0)
+    assert p.success and p.path_info.method == "rrt-connect"
+    assert len(goals) == 2 and np.linalg.norm(goals[0] - goals[1]) > 1e-3  # another goal configuration
+    assert "(the second goal configuration tried)" in p.path_info.message
+    np.testing.assert_array_equal(p.q, goals[1])
+    assert p.path_info.iterations > 7

@@ -8,10 +8,12 @@ answer is re-checked independently (tip error recomputed by forward kinematics, 
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from numbers import Real
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from numbers import Real
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +47,8 @@ POLISH_TOL_PER_REACH = 1e-9
 # (5 for the paper's arm, 0.11 m for a Panda), never below the tolerances themselves.
 HANDOVER_PER_REACH = 0.1
 SWARM_TOL_MODES = ("auto", "tol")
+# RRT-Connect tries at most this many of the swarm's distinct goal configurations, nearest first.
+RRT_GOAL_ATTEMPTS = 3
 
 STATUSES = ("converged", "max_iter", "unreachable", "infeasible", "no_path")
 
@@ -438,8 +442,15 @@ def plan(
 
     path_info, trajectory, certified = None, None, False
     if goal_ok and path:
-        others = _distinct_free_members(q_final, result.population, result.population_fun, target)
-        q_final, path_info = _path_to_some_goal(searcher, scene, q_start, q_final, others, target, polish,
+        others = _distinct_free_members(q_final, result.population, result.population_fun,
+                                        max(swarm_stop, target.swarm_target))
+
+        def spares() -> list[np.ndarray]:  # only needed when RRT-Connect fails: built then
+            return [q for q in _distinct_free_members(q_final, result.population, result.population_fun,
+                                                      np.nextafter(objective.collision_weight, 0))
+                    if all(np.linalg.norm(q - o) > 1e-3 for o in others)]
+
+        q_final, path_info = _path_to_some_goal(searcher, scene, q_start, q_final, others, spares, target, polish,
                                                 as_generator(seed).spawn(1)[0], path_max_iter, path_time_budget_s,
                                                 self_collision)
         (error, rotation_error), collides, inside = _verify(robot, scene, q_final, target, self_collision)
@@ -526,22 +537,25 @@ def _polish_runners_up(robot: Robot, scene: Scene, result, goal: Goal, collision
 
 
 def _distinct_free_members(q_best: np.ndarray, population: np.ndarray, cost: np.ndarray,
-                           goal: Goal) -> list[np.ndarray]:
-    """Other goal configurations the swarm found: members within the swarm's target (so free),
-    more than 1e-3 rad from the best and from each other."""
+                           threshold: float) -> list[np.ndarray]:
+    """Other goal configurations the swarm found: members whose cost is within ``threshold`` (the
+    hand-over cost, below the collision weight: so free), more than 1e-3 rad from the best and
+    from each other. They are polished only when a path chooses them."""
     distinct: list[np.ndarray] = [q_best]
     for q, c in sorted(zip(population, cost), key=lambda qc: qc[1]):
-        if c <= goal.swarm_target and all(np.linalg.norm(q - d) > 1e-3 for d in distinct):
+        if c <= threshold and all(np.linalg.norm(q - d) > 1e-3 for d in distinct):
             distinct.append(q)
     return distinct[1:]
 
 
 def _path_to_some_goal(robot: Robot, scene: Scene, start: np.ndarray, q_best: np.ndarray, others: list[np.ndarray],
-                       goal: Goal, polish: bool, rng: np.random.Generator, max_iter: int, budget_s: float,
+                       spares: Callable[[], list[np.ndarray]], goal: Goal, polish: bool,
+                       rng: np.random.Generator, max_iter: int, budget_s: float,
                        self_collision: bool) -> tuple[np.ndarray, PathResult]:
     """The goal configuration nearest to ``start`` that a straight segment reaches, among the swarm's
     best and its other distinct answers (each polished only when chosen, and kept only if it still
-    meets the goal); when none does, RRT-Connect to the nearest of them."""
+    meets the goal); when none does, RRT-Connect to the nearest of them, then to the next ones and
+    to the polished ``spares()`` (free members farther from the goal) when it finds no path."""
     t0 = time.perf_counter()
     radii = sweep_radii(robot)
     resolution = RESOLUTION_PER_REACH * robot.reach
@@ -563,7 +577,42 @@ def _path_to_some_goal(robot: Robot, scene: Scene, start: np.ndarray, q_best: np
             q = finished(q)
             if q is not None and free(q):
                 return q, straight_path(start, q, time.perf_counter() - t0)
-    # No straight segment: RRT-Connect to the nearest candidate that is a goal configuration.
-    target = next(q for q in map(finished, by_distance) if q is not None)
-    return target, plan_path(robot, scene, start, target, rng, max_iter=max_iter, time_budget_s=budget_s,
-                             straight_first=False, self_collision=self_collision)
+    # No straight segment: RRT-Connect to the nearest candidate that is a goal configuration; if
+    # it finds no path (the goal may sit in a pocket), to the next ones, up to RRT_GOAL_ATTEMPTS.
+    tried: list[np.ndarray] = []
+
+    def goal_configurations():
+        def candidates():
+            yield from by_distance
+            yield from sorted(spares(), key=lambda q: float(np.linalg.norm(q - start)))
+
+        for q in map(finished, candidates()):
+            # polishing two members may reach the same configuration (the swarm's own best, say)
+            if q is not None and all(np.linalg.norm(q - t) > 1e-3 for t in tried):
+                tried.append(q)
+                yield q
+
+    goals = goal_configurations()
+    target = next(goals)
+    found = plan_path(robot, scene, start, target, rng, max_iter=max_iter, time_budget_s=budget_s,
+                      straight_first=False, self_collision=self_collision)
+    attempts, iterations = 1, found.iterations
+    while found.path is None and attempts < RRT_GOAL_ATTEMPTS:
+        nxt = next(goals, None)
+        left_s = budget_s - (time.perf_counter() - t0)
+        if nxt is None or left_s <= 0:
+            break
+        target = nxt
+        found = plan_path(robot, scene, start, target, rng, max_iter=max_iter, time_budget_s=left_s,
+                          straight_first=False, self_collision=self_collision)
+        attempts, iterations = attempts + 1, iterations + found.iterations
+    if attempts > 1:
+        note = (f"the {_ordinal(attempts)} goal configuration tried" if found.path is not None
+                else f"also tried {attempts - 1} other goal configuration{'s' if attempts > 2 else ''}")
+        found = dataclasses.replace(found, iterations=iterations, time_s=time.perf_counter() - t0,
+                                    message=f"{found.message} ({note})")
+    return target, found
+
+
+def _ordinal(n: int) -> str:
+    return {1: "first", 2: "second", 3: "third"}.get(n, f"{n}th")

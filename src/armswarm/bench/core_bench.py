@@ -134,7 +134,8 @@ def markdown(rows: list[dict]) -> str:
         call = "AABB tree" if r["broadphase"] else "every pair"
         lines.append(
             f"| {r['robot']} | {r['S']} | {r['fk_us']:.2f} | {r['fk_raw_us']:.2f} | {r['fk_us'] / r['fk_raw_us']:.2f} "
-            f"| {r['collide_us']:.2f} | {r['collide_raw_us']:.2f} ({call}) | {r['collide_us'] / r['collide_raw_us']:.2f} "
+            f"| {r['collide_us']:.2f} | {r['collide_raw_us']:.2f} ({call}) "
+            f"| {r['collide_us'] / r['collide_raw_us']:.2f} "
             f"| {r['collide_pairs_us']:.2f} | {r['collide_loop_us']:.2f} | {r['clearance_us']:.2f} "
             f"| {r['clearance_raw_us']:.2f} | {r['clearance_us'] / r['clearance_raw_us']:.2f} |")
     return "\n".join(lines)

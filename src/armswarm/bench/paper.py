@@ -2,8 +2,9 @@
 
 Each run is ``plan(planar5, (22, 22), paper_scene(n), method=..., seed=..., swarm_tol="tol")`` with
 the paper's settings (population 60, at most 500 iterations, tolerance 0.1, restart after 50 stalled
-loops, 5 elites, the 2.5 deg singularity band; the swarm alone must meet the tolerance). The paper's three measures are reported as it defines
-them, before our polish: average error, average converging time (s) and average loop count; we add
+loops, 5 elites, the 2.5 deg singularity band; the swarm alone must meet the tolerance). The
+paper's three measures are reported as it defines them, before our polish: average error, average
+converging time (s) and average loop count; we add
 the success rate (error <= 0.1 and collision-free after an independent re-check) and the median
 time of a whole ``plan(..., path=False)`` call (goal configuration, polish and checks; the paper
 stops at the goal configuration, so the path to it is benchmarked separately in ``path_bench``).
@@ -28,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..goal import Goal
 from ..library import load_robot
 from ..objective import GoalObjective
 from ..optim import METHODS
-from ..goal import Goal
 from ..planner import handover_cost, plan, polish_configuration
 from ..robot import Robot
 from ..scenarios import PAPER_GOAL, paper_scene
@@ -94,14 +95,14 @@ def task_seed(seed: int, scene: int, method: str, run: int) -> int:
     return int(np.random.SeedSequence([seed, scene, method_index, run]).generate_state(1)[0])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _robot() -> Robot:
     """One planar5 for every run, as a user planning many goals keeps theirs: its collision world
     and pool for a scene are built on the first plan (:func:`cold_start_ms` times that) and reused."""
     return load_robot("planar5")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _scene(scene: int) -> Scene:
     return paper_scene(scene)
 
@@ -292,7 +293,9 @@ def report(rows: Sequence[RunRow]) -> str:
     summary = _with_ms(aggregate(rows))
     runs = max(r.run for r in rows) + 1
     parts = [f"{runs} seeded runs per cell; ours = this machine, paper = the seed's Tables 3-5 (10 runs, their "
-             "machine). Error, time and loop count are the swarm's, before armswarm's polish. `de` follows the "
+             "machine). Each run is `plan(..., swarm_tol=\"tol\", path=False)`: the swarm alone must reach the "
+             "tolerance, as in the paper. Error, time and loop count are the swarm's, before armswarm's polish. "
+             "`de` follows the "
              "paper's words (I_r1 random, DE/rand/1); `de-best` (not in the paper) takes the current best as "
              "I_r1. Success counts error <= 0.1 and collision-free, re-checked independently."]
     parts += [table_markdown(summary, sc) for sc in sorted(summary)]
@@ -318,6 +321,21 @@ def write_outputs(rows: Sequence[RunRow], out_dir: str | Path) -> dict[str, Path
                                          "assumptions": ASSUMPTIONS}, indent=2) + "\n")
     paths["md"].write_text(report(rows) + "\n")
     convergence_plot(rows, paths["png"])
+    return paths
+
+
+def write_speed(rows: Sequence[RunRow], out_dir: str | Path) -> dict[str, Path]:
+    """CSV of every :func:`speed` run and JSON of :func:`speed_summary`."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"csv": out / "speed_runs.csv", "json": out / "speed_summary.json"}
+    with paths["csv"].open("w", newline="") as fh:
+        fields = [f for f in RunRow.__dataclass_fields__ if f != "history"]
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: v for k, v in asdict(r).items() if k != "history"})
+    paths["json"].write_text(json.dumps(speed_summary(rows), indent=2) + "\n")
     return paths
 
 
