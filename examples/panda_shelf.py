@@ -25,7 +25,7 @@ def main() -> None:
     scene = aw.load_scene("shelf")
     goal = np.array([0.6, 0.1, 0.25])  # inside the lower compartment, below the board at z = 0.4
     start = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])  # Franka's "ready" pose
-    plan = aw.plan(robot, goal, scene, start=start, tol=1e-3, swarm_tol=0.1, seed=args.seed)
+    plan = aw.plan(robot, goal, scene, start=start, tol=1e-3, seed=args.seed)
     print(plan.summary())
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     print("wrote", plan.save_html(args.out))

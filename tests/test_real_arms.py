@@ -46,7 +46,7 @@ def test_a_plan_among_boxes_succeeds_and_is_verified_on_the_exact_meshes(arm, rn
         if not arm.in_collision(q_goal, scene):
             break
     goal = arm.fk(q_goal)
-    p = aw.plan(arm, goal, scene, tol=1e-3, swarm_tol=0.1, seed=1, start=arm.clip(np.zeros(arm.nq))
+    p = aw.plan(arm, goal, scene, tol=1e-3, seed=1, start=arm.clip(np.zeros(arm.nq))
                 if not arm.in_collision(arm.clip(np.zeros(arm.nq)), scene) else q_goal)
     assert p.success, p.message
     assert np.linalg.norm(arm.fk(p.q) - goal) <= 1e-3
@@ -60,14 +60,14 @@ def test_a_pose_goal_is_met_to_both_tolerances(arm, rng):
     while arm.in_collision(q_goal):
         q_goal = rng.uniform(arm.lower, arm.upper)
     pose = pin.SE3(arm.fk_pose(q_goal))
-    p = aw.plan(arm, pose, tol=1e-3, rot_tol=1e-2, swarm_tol=0.2, seed=0, path=False)
+    p = aw.plan(arm, pose, tol=1e-3, rot_tol=1e-2, seed=0, path=False)
     assert p.success, p.message
     reached = arm.fk_pose(p.q)
     assert np.linalg.norm(reached[:3, 3] - pose.translation) <= 1e-3
     angle = np.linalg.norm(pin.log3(pose.rotation.T @ reached[:3, :3]))
     assert angle <= 1e-2 and p.rotation_error == pytest.approx(angle, abs=1e-9)
     # the same goal as a 4x4 matrix is the same goal
-    q2 = aw.plan(arm, pose.homogeneous, tol=1e-3, rot_tol=1e-2, swarm_tol=0.2, seed=0, path=False).q
+    q2 = aw.plan(arm, pose.homogeneous, tol=1e-3, rot_tol=1e-2, seed=0, path=False).q
     np.testing.assert_array_equal(q2, p.q)
 
 
@@ -114,5 +114,12 @@ def test_the_broad_phase_gives_the_answers_of_the_exhaustive_pair_loop(arm, geom
     assert 0.05 < hit.mean() < 0.95  # both answers occur, so the agreement means something
     # the single-configuration call takes the same route
     assert [world.collide_one(q) for q in Q[:40]] == list(exhaustive.collide(Q[:40]))
-    # a margin world checks every pair: the tree would cull on the bare boxes
-    assert not robot.collision_world(scene, margin=1e-3).broadphase
+    # with a margin (Pinocchio inflates the boxes): floating obstacles, so that both answers occur
+    floating = aw.Scene([aw.Box((0.3, 0.3, 0.3), (0.5, 0.3, 0.4)), aw.Sphere(0.15, (0.2, -0.5, 0.6))])
+    for margin in (0.005, 0.05):
+        near = robot.collision_world(floating, self_collision=False, margin=margin)
+        every = CollisionWorld(robot.model, robot.collision_model, [], floating, margin=margin)
+        every.broadphase = False
+        hit = near.collide(Q)
+        assert near.broadphase and hit.sum() >= 5 and (~hit).sum() >= 5
+        np.testing.assert_array_equal(hit, every.collide(Q))

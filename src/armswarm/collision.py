@@ -5,12 +5,12 @@ built once per (robot, scene) and cached by the robot. Collision pairs are every
 against every obstacle, plus the robot's self-collision pairs (see :func:`self_collision_pairs`).
 
 Batched collision checks run on a broad phase (coal's dynamic AABB tree, through Pinocchio's
-``BroadPhaseManagerPool``) when it is safe: only pairs whose bounding boxes overlap reach the
-narrow phase, about 5x quicker for a Panda among boxes (BENCHMARKS.md), with the same answers
-(tests compare it with the exhaustive pair loop). It is not used with a ``margin`` (the tree
-culls on the bare boxes, so it could skip a pair closer than the margin) nor when a geometry's
-box has no volume (a capsule of radius 0, a flat box: the tree never tests it); those worlds
-check every pair on a ``GeometryPool``.
+``BroadPhaseManagerPool``) when every geometry's box has a volume: only pairs whose boxes overlap
+reach the narrow phase, about 5x quicker for a Panda among boxes (BENCHMARKS.md), with the same
+answers (tests compare it with the exhaustive pair loop, with and without a margin: Pinocchio
+inflates each box by half the largest security margin of its pairs). Pinocchio leaves geometry
+whose box has no volume (a capsule of radius 0, a flat box) out of the tree, so such worlds, the
+paper's segment arm among them, check every pair on a ``GeometryPool``.
 """
 
 from __future__ import annotations
@@ -164,20 +164,26 @@ class CollisionWorld:
                 both_robot = pair.second < self.n_robot_geoms
                 self._gdata.collisionRequests[k].security_margin = self.margin * (2.0 if both_robot else 1.0)
         self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
-        self.broadphase = self.margin == 0 and _boxes_have_volume(geometry)
+        self.broadphase = _boxes_have_volume(geometry)
 
     def _get_pool(self) -> pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager:
         if self._pool is None:
             if self.broadphase:
                 try:
-                    self._pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
+                    pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
                         self.model, self.geometry, self.threads)
                 except (RuntimeError, ValueError):  # coal refused a bounding volume: check every pair
                     self.broadphase = False
+                else:
+                    margins = [r.security_margin for r in self._gdata.collisionRequests]
+                    if self.margin > 0:  # the pool's own datas get the margins; the tree reads them
+                        for gdata in pool.getGeometryDatas():
+                            for request, margin in zip(gdata.collisionRequests, margins):
+                                request.security_margin = margin
+                    self._pool = pool
             if self._pool is None:
                 self._pool = pin.GeometryPool(self.model, self.geometry, self.threads)
                 self._pool.update(self._gdata)  # the pool's datas carry the same requests (margins)
-            # (a broad-phase world has no margin: its pool's default requests are the world's)
         return self._pool
 
     def collide(self, q_pin: np.ndarray) -> np.ndarray:
