@@ -87,11 +87,12 @@ about 2 µs, which doubles the cost of a 2 µs forward-kinematics call; from S =
 within a few percent of the raw calls. Batched collision is one `computeCollisionsInParallel` call
 per population, on one thread by default (`ARMSWARM_COLLISION_THREADS` opts into more: about 30%
 faster on an idle 2-core machine, but 20x slower when the other core is busy). Where every geometry
-has a volume and there is no margin, that call runs on coal's dynamic AABB tree (Pinocchio's
-`BroadPhaseManagerPool`), so only pairs whose boxes overlap reach the narrow phase: for the Panda
-about 6x quicker than the every-pair pool with exact meshes and 4x with convex hulls, with the same
-answers (tests compare the two). The paper's arm has segment links (no volume), so it checks every
-pair, which for its 16 pairs is already quick.
+has a volume, that call runs on coal's dynamic AABB tree (Pinocchio's `BroadPhaseManagerPool`, which
+also inflates the boxes by the pairs' security margins), so only pairs whose boxes overlap reach the
+narrow phase: for the Panda about 6x quicker than the every-pair pool with exact meshes and 4x with
+convex hulls, with the same answers (tests compare the two, with and without a margin). The paper's
+arm has segment links (no volume; Pinocchio leaves such geometry out of the tree), so it checks
+every pair, which for its 16 pairs is already quick.
 
 ## Optimisers
 
