@@ -253,3 +253,60 @@ def test_zero_radius_links_are_checked_pair_by_pair_not_by_the_broad_phase(plana
         expected.append(arm_hits_polygons(points, [PAPER_OBSTACLE_1, PAPER_OBSTACLE_2]) or arm_self_intersects(points))
     assert 0.1 < np.mean(expected) < 0.9
     np.testing.assert_array_equal(world.collide(Q), expected)
+
+
+def _modified_dh_tip(rows, q):
+    """Tip position of a modified (Craig) D-H chain by the textbook product of 4x4 transforms."""
+    M = np.eye(4)
+    for (a, d, alpha), theta in zip(rows, q):
+        ca, sa, ct, st = math.cos(alpha), math.sin(alpha), math.cos(theta), math.sin(theta)
+        M = M @ np.array([[ct, -st, 0, a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d],
+                          [0, 0, 0, 1]])
+    return M[:3, 3]
+
+
+def test_the_bundled_kinova_gen3_has_the_published_kinematics(rng):
+    from armswarm.urdf import GEN3_DH
+
+    gen3 = aw.load_robot("kinova")
+    assert gen3.nq == 7 and gen3.tip == "flange"
+    # Kinova's joint positions at the zero configuration: the flange 1.1873 m up, 24.6 mm aside
+    np.testing.assert_allclose(gen3.fk(np.zeros(7)), [0.0, -0.0246, 1.1873], atol=1e-12)
+    np.testing.assert_allclose(np.degrees(gen3.upper[[1, 3, 5]]), [128.9, 147.8, 120.3])
+    Q = rng.uniform(gen3.lower, gen3.upper, size=(50, 7))
+    np.testing.assert_allclose(gen3.fk(Q), [_modified_dh_tip(GEN3_DH, q) for q in Q], atol=1e-12)
+    # the base column is collision geometry: a box round it makes every configuration collide
+    post = aw.Box((0.04, 0.04, 0.1), (0.0, 0.0, 0.1))
+    assert gen3.in_collision(Q, [post]).all()
+    shelf = aw.load_scene("shelf")
+    free = Q[~gen3.in_collision(Q, shelf)]
+    goal = gen3.fk(free[0])  # reachable and feasible by construction
+    p = aw.plan(gen3, goal, shelf, tol=1e-3, seed=0, path=False)
+    assert p.success and np.linalg.norm(gen3.fk(p.q) - goal) <= 1e-3 and not gen3.in_collision(p.q, shelf)
+
+
+def test_the_bundled_dh_arms_are_what_their_generator_writes():
+    """robots/*.urdf say how to regenerate them; the bodies must match that call exactly."""
+    import re
+
+    from armswarm.library import robot_path
+    from armswarm.urdf import (
+        GEN3_DH,
+        GEN3_FLANGE,
+        GEN3_LIMITS,
+        PANDA_DH,
+        PANDA_FLANGE,
+        PANDA_LIMITS,
+        PANDA_VELOCITIES,
+        modified_dh_urdf,
+    )
+
+    expected = {
+        "panda-lite": modified_dh_urdf(PANDA_DH, PANDA_LIMITS, velocities=PANDA_VELOCITIES, flange=PANDA_FLANGE,
+                                       link_radius=0.06, name="panda_lite"),
+        "kinova": modified_dh_urdf(GEN3_DH, GEN3_LIMITS, flange=GEN3_FLANGE, link_radius=0.05, base_capsule=True,
+                                   name="kinova_gen3"),
+    }
+    for name, text in expected.items():
+        body = re.sub(r"<!--.*?-->\n", "", robot_path(name).read_text(), flags=re.S)
+        assert body.strip() == text.strip(), name

@@ -30,6 +30,9 @@ CATALOGUE: dict[str, RobotEntry] = {
     "planar5": RobotEntry("planar5.urdf", "tip", note="the seed paper's 5-DOF planar arm (documented assumptions)"),
     "panda-lite": RobotEntry("panda_lite.urdf", "flange",
                              note="7-DOF Panda kinematics from Franka's published DH table, capsule collision"),
+    "kinova": RobotEntry("kinova_gen3.urdf", "flange",
+                         note="7-DOF Kinova Gen3 kinematics from Kinova's published DH table, capsule collision "
+                              "(example-robot-data has no Gen3)"),
     "panda": RobotEntry("panda_description/urdf/panda.urdf", "panda_hand_tcp", "panda_description/srdf/panda.srdf",
                         {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}, True,
                         "Franka Emika Panda, 7-DOF, mesh collision, fingers locked"),
@@ -37,9 +40,9 @@ CATALOGUE: dict[str, RobotEntry] = {
                       "Universal Robots UR5, 6-DOF, mesh collision"),
     "xarm7": RobotEntry("xarm_description/urdf/xarm7.urdf", "link_eef", "xarm_description/srdf/xarm7.srdf", {}, True,
                         "UFactory xArm7, 7-DOF, mesh collision"),
-    "kinova": RobotEntry("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
-                         "kinova_description/srdf/kinova.srdf", {}, True,
-                         "Kinova Jaco 2 (j2s6s200), 6-DOF: the Kinova arm example-robot-data ships (not the Gen3)"),
+    "jaco2": RobotEntry("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector",
+                        "kinova_description/srdf/kinova.srdf", {}, True,
+                        "Kinova Jaco 2 (j2s6s200), 6-DOF, mesh collision: the Kinova arm example-robot-data ships"),
     "so100": RobotEntry("so_arm_description/urdf/so100.urdf", "gripper", None, {}, True,
                         "SO-100 hobby arm, 5 arm joints + the jaw (left free: Pinocchio cannot lock a joint "
                         "named like a link), mesh collision"),

@@ -96,6 +96,21 @@ def _rpy_z_to(v: np.ndarray) -> tuple[float, float, float]:
     return 0.0, pitch, yaw
 
 
+def _capsule(link: str, end: np.ndarray, radius: float, start: np.ndarray | None = None) -> list[str]:
+    """URDF lines of a capsule collision from ``start`` (default the link frame's origin) to ``end``
+    (a cylinder that ``collision_checking`` turns into a capsule)."""
+    seg = end if start is None else end - start
+    centre = seg / 2 if start is None else start + seg / 2
+    roll, pitch, yaw = _rpy_z_to(seg)
+    return [
+        f'    <collision name="{link}_capsule">',
+        f'      <origin xyz="{_nums(*centre)}" rpy="{_nums(roll, pitch, yaw)}"/>',
+        f'      <geometry><cylinder radius="{_nums(radius)}" length="{_nums(np.linalg.norm(seg))}"/></geometry>',
+        '    </collision>',
+        f'    <collision_checking><capsule name="{link}_capsule"/></collision_checking>',
+    ]
+
+
 def modified_dh_urdf(
     rows: Sequence[tuple[float, float, float]],
     limits: Sequence[tuple[float, float]],
@@ -103,6 +118,7 @@ def modified_dh_urdf(
     velocities: Sequence[float] | None = None,
     flange: tuple[float, float, float] = (0.0, 0.0, 0.0),
     link_radius: float = 0.05,
+    base_capsule: bool = False,
     name: str = "dh_arm",
 ) -> str:
     """URDF text of a serial arm of revolute joints from a modified (Craig) D-H table.
@@ -110,7 +126,9 @@ def modified_dh_urdf(
     Row i is (a_{i-1}, d_i, alpha_{i-1}) in metres / rad: joint i's frame is
     ``Rx(alpha) Tx(a) Rz(theta) Tz(d)`` from the previous one. ``flange`` is the (a, d, alpha) of
     the fixed ``flange`` frame after the last joint. Each link's collision geometry is a capsule of
-    ``link_radius`` from its joint to the next joint (or the flange).
+    ``link_radius`` from its joint to the next joint (or the flange); with ``base_capsule`` the base
+    link also gets one along the fixed column under joint 1's frame, its rounded foot ending at the
+    base origin (so an arm standing on a table does not touch it).
     """
     rows = [tuple(map(float, r)) for r in rows]
     if len(rows) == 0 or len(limits) != len(rows):
@@ -120,7 +138,13 @@ def modified_dh_urdf(
     def origin(a: float, d: float, alpha: float) -> np.ndarray:
         return np.array([a, -d * math.sin(alpha), d * math.cos(alpha)])
 
-    out = ['<?xml version="1.0"?>', f'<robot name="{name}">', '  <link name="base_link"/>']
+    out = ['<?xml version="1.0"?>', f'<robot name="{name}">']
+    column = origin(*rows[0])
+    if base_capsule and np.linalg.norm(column) > 2 * link_radius:
+        foot = column / np.linalg.norm(column) * link_radius
+        out += ['  <link name="base_link">', *_capsule("base_link", column, link_radius, start=foot), '  </link>']
+    else:
+        out.append('  <link name="base_link"/>')
     parent = "base_link"
     nexts = [*rows[1:], tuple(map(float, flange))]
     for i, ((a, d, alpha), (lo, hi), vel, nxt) in enumerate(zip(rows, limits, velocities, nexts), start=1):
@@ -137,16 +161,7 @@ def modified_dh_urdf(
         ]
         seg = origin(*nxt)  # the next joint's origin in this link's frame
         if np.linalg.norm(seg) > 1e-9:
-            c = seg / 2
-            roll, pitch, yaw = _rpy_z_to(seg)
-            out += [
-                f'    <collision name="link{i}_capsule">',
-                f'      <origin xyz="{_nums(*c)}" rpy="{_nums(roll, pitch, yaw)}"/>',
-                f'      <geometry><cylinder radius="{_nums(link_radius)}" length="{_nums(np.linalg.norm(seg))}"/>'
-                '</geometry>',
-                '    </collision>',
-                f'    <collision_checking><capsule name="link{i}_capsule"/></collision_checking>',
-            ]
+            out += _capsule(f"link{i}", seg, link_radius)
         out.append('  </link>')
         parent = f"link{i}"
     fx = origin(*map(float, flange))
@@ -171,3 +186,14 @@ PANDA_FLANGE = (0.0, 0.107, 0.0)
 PANDA_LIMITS = [(-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698),
                 (-2.8973, 2.8973), (-0.0175, 3.7525), (-2.8973, 2.8973)]
 PANDA_VELOCITIES = [2.1750, 2.1750, 2.1750, 2.1750, 2.6100, 2.6100, 2.6100]
+
+# Kinova Gen3 7-DOF, modified D-H (a_{i-1}, d_i, alpha_{i-1}) in m / rad from Kinova's Gen3 user
+# guide (classic table there; the modified form has the same d's); joint limits from the same guide
+# (joints 1, 3, 5, 7 turn without limit on the arm and are bounded at +-180 deg here).
+GEN3_DH = [(0.0, -(0.1564 + 0.1284), math.pi), (0.0, -(0.0054 + 0.0064), math.pi / 2),
+           (0.0, -(0.2104 + 0.2104), -math.pi / 2), (0.0, -(0.0064 + 0.0064), math.pi / 2),
+           (0.0, -(0.2084 + 0.1059), -math.pi / 2), (0.0, 0.0, math.pi / 2), (0.0, -(0.1059 + 0.0615), -math.pi / 2)]
+GEN3_FLANGE = (0.0, 0.0, math.pi)  # the tool frame's z out of the flange (joint 7's frame already sits on it)
+GEN3_LIMITS = [(-math.pi, math.pi), (-math.radians(128.9), math.radians(128.9)), (-math.pi, math.pi),
+               (-math.radians(147.8), math.radians(147.8)), (-math.pi, math.pi),
+               (-math.radians(120.3), math.radians(120.3)), (-math.pi, math.pi)]
