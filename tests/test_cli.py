@@ -82,6 +82,15 @@ def test_bench_paper_writes_tables_csv_json_and_a_plot(tmp_path, capsys):
     assert (tmp_path / "paper_convergence.png").stat().st_size > 10_000
 
 
+def test_bench_paper_speed_adds_the_plan_defaults_table(tmp_path, capsys):
+    assert main(["bench", "paper", "--runs", "1", "--methods", "pso-c", "--speed", "--out", str(tmp_path),
+                 "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "plan() with its defaults, two-obstacle scene" in text and "scipy DE to cost 5, then our polish" in text
+    rows = (tmp_path / "speed_runs.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3  # header + pso-c, scipy-de, scipy-de+polish
+
+
 def test_robots_lists_the_bundled_arm(capsys):
     assert main(["robots"]) == 0
     assert "planar5" in capsys.readouterr().out

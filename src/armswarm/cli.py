@@ -52,13 +52,19 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def _cmd_bench_paper(args: argparse.Namespace) -> int:
     from .bench import paper
 
-    rows = paper.run(runs=args.runs, seed=args.seed, methods=args.methods, peer=not args.no_peer,
-                     progress=not args.quiet and sys.stderr.isatty() or args.progress)
+    progress = not args.quiet and sys.stderr.isatty() or args.progress
+    rows = paper.run(runs=args.runs, seed=args.seed, methods=args.methods, peer=not args.no_peer, progress=progress)
     paths = paper.write_outputs(rows, args.out)
+    speed_rows = paper.speed(runs=args.runs, seed=args.seed, methods=args.methods, progress=progress) \
+        if args.speed else None
+    if speed_rows is not None:
+        paths.update({f"speed_{k}": v for k, v in paper.write_speed(speed_rows, args.out).items()})
     if args.json:
         print(paths["json"].read_text())
     else:
         print(paper.report(rows))
+        if speed_rows is not None:
+            print("\nplan() with its defaults, two-obstacle scene:\n\n" + paper.speed_markdown(speed_rows))
         print("\nwritten: " + ", ".join(str(p) for p in paths.values()))
     return EXIT_OK
 
@@ -136,6 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--methods", nargs="+", default=[*METHODS, "de-best"], choices=[*METHODS, "de-best"],
                     help="methods to run (de-best: DE with the best member as I_r1, not in the paper)")
     bp.add_argument("--no-peer", action="store_true", help="skip the scipy DE peer")
+    bp.add_argument("--speed", action="store_true",
+                    help="also time plan() with its defaults in the two-obstacle scene against scipy DE (RUNS "
+                         "runs per method): the speed table of BENCHMARKS.md")
     bp.add_argument("--out", default="bench-out", help="folder for CSV, JSON, Markdown and PNG")
     bp.add_argument("--json", action="store_true")
     bp.add_argument("--quiet", action="store_true", help="no progress bar")
