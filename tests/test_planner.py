@@ -8,7 +8,6 @@ from geometry2d import arm_hits_polygons, arm_self_intersects, planar_chain_poin
 
 import armswarm as aw
 from armswarm.optim import METHODS
-from armswarm.planner import is_planar
 from armswarm.scenarios import PAPER_OBSTACLE_1, PAPER_OBSTACLE_2
 
 LENGTHS = np.full(5, 10.0)
@@ -150,7 +149,7 @@ def test_the_singularity_band_keeps_every_evaluated_joint_out_of_it(planar5):
 
 
 def test_planar_detection_and_the_reach_scaled_default_tolerance(planar5):
-    assert is_planar(planar5)
+    assert planar5.is_planar
     assert aw.planner.default_tol(planar5) == pytest.approx(0.1)
     spatial = aw.Robot.from_urdf_string("""<robot name="s"><link name="a"/>
       <joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
@@ -159,7 +158,7 @@ def test_planar_detection_and_the_reach_scaled_default_tolerance(planar5):
         <limit lower="-3" upper="3" effort="1" velocity="1"/></joint><link name="c"/>
       <joint name="t" type="fixed"><parent link="c"/><child link="tip"/><origin xyz="1 0 0"/></joint>
       <link name="tip"/></robot>""")
-    assert not is_planar(spatial)
+    assert not spatial.is_planar
     goal = [0.5, 0.5, 1 + math.sqrt(0.5)]  # on the unit sphere about the second joint: reachable
     p = aw.plan(spatial, goal, seed=0)
     assert p.success and np.linalg.norm(spatial.fk(p.q) - goal) <= p.tol

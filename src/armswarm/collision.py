@@ -6,7 +6,7 @@ against every obstacle, plus the robot's self-collision pairs (see :func:`self_c
 
 Batched collision checks run on a broad phase (coal's dynamic AABB tree, through Pinocchio's
 ``BroadPhaseManagerPool``) when every geometry's box has a volume: only pairs whose boxes overlap
-reach the narrow phase, about 5x quicker for a Panda among boxes (BENCHMARKS.md), with the same
+reach the narrow phase, 4-6x quicker for a Panda among boxes (BENCHMARKS.md), with the same
 answers (tests compare it with the exhaustive pair loop, with and without a margin: Pinocchio
 inflates each box by half the largest security margin of its pairs). Pinocchio leaves geometry
 whose box has no volume (a capsule of radius 0, a flat box) out of the tree, so such worlds, the
@@ -175,8 +175,8 @@ class CollisionWorld:
                 except (RuntimeError, ValueError):  # coal refused a bounding volume: check every pair
                     self.broadphase = False
                 else:
-                    margins = [r.security_margin for r in self._gdata.collisionRequests]
                     if self.margin > 0:  # the pool's own datas get the margins; the tree reads them
+                        margins = [r.security_margin for r in self._gdata.collisionRequests]
                         for gdata in pool.getGeometryDatas():
                             for request, margin in zip(gdata.collisionRequests, margins):
                                 request.security_margin = margin

@@ -186,23 +186,6 @@ def parse_start(robot: Robot, start: Any) -> np.ndarray:
     return arr
 
 
-def is_planar(robot: Robot) -> bool:
-    """True when every joint is revolute about one common axis (a planar arm, as in the paper)."""
-    cached = getattr(robot, "_is_planar", None)
-    if cached is None:
-        cached = robot._is_planar = _joint_axes_parallel(robot)
-    return cached
-
-
-def _joint_axes_parallel(robot: Robot) -> bool:
-    axes = robot.tip_jacobian(np.clip(np.zeros(robot.nq), robot.lower, robot.upper))[3:].T
-    norms = np.linalg.norm(axes, axis=1)
-    if np.any(norms < 1e-9):
-        return False  # a prismatic joint, or one that does not move the tip
-    unit = axes / norms[:, None]
-    return bool(np.all(np.abs(unit @ unit[0]) > 1 - 1e-9))
-
-
 def singularity_repair(robot: Robot, band_rad: float):
     """The paper's repair: any joint within ``band_rad`` of 0 gets a new value, uniform in its
     limits outside the band. Joints whose range does not strictly contain the band are left alone."""
@@ -388,7 +371,7 @@ def plan(
     if robot.in_collision(q_start, scene, self_collision=self_collision):
         pairs = ", ".join(f"{a} with {b}" for a, b in robot.colliding_pairs(q_start, scene))
         raise InvalidInputError(f"start configuration is in collision: {pairs}")
-    band = PAPER_SINGULARITY_BAND_DEG if singularity_band_deg is None and is_planar(robot) else singularity_band_deg
+    band = PAPER_SINGULARITY_BAND_DEG if singularity_band_deg is None and robot.is_planar else singularity_band_deg
     repair = singularity_repair(robot, math.radians(band)) if band else None
     if "repair" in optimizer_options:
         raise InvalidInputError("repair is set by plan() (singularity_band_deg); pass singularity_band_deg instead")

@@ -166,6 +166,16 @@ class Robot:
         return cls(planar_urdf(link_lengths, limits, link_radius=link_radius, name=name), source=f"<planar {name}>")
 
     @functools.cached_property
+    def is_planar(self) -> bool:
+        """True when every joint is revolute about one common axis (a planar arm, as in the seed paper)."""
+        axes = self.tip_jacobian(np.clip(np.zeros(self.nq), self.lower, self.upper))[3:].T
+        norms = np.linalg.norm(axes, axis=1)
+        if np.any(norms < 1e-9):
+            return False  # a prismatic joint, or one that does not move the tip
+        unit = axes / norms[:, None]
+        return bool(np.all(np.abs(unit @ unit[0]) > 1 - 1e-9))
+
+    @functools.cached_property
     def has_meshes(self) -> bool:
         """True when some collision geometry is a triangle mesh (slow; see :meth:`with_convex_hulls`)."""
         return any(isinstance(o.geometry, coal.BVHModelBase) for o in self.collision_model.geometryObjects)
@@ -462,13 +472,11 @@ class PointQuery:
 
     Made by :meth:`Robot.point_query`; ``q`` must be a finite (nq,) float array inside the limits.
     Used by the planner's damped-least-squares polish, which validates its start once; the public
-    :class:`Robot` methods remain the checked, batched interface (and the planner's final
-    re-check uses them, a separate code path: pooled ``computeCollisionsInParallel`` there,
-    plain ``computeCollisions`` here).
+    :class:`Robot` methods remain the checked, batched interface, and the planner's final re-check
+    of an answer uses them.
     """
 
     def __init__(self, robot: Robot, world: CollisionWorld):
-        self.robot = robot
         self._model, self._data = robot.model, robot.model.createData()
         self._fid = robot.tip_frame_id
         self._world = world
