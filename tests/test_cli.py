@@ -124,3 +124,4 @@ def test_the_speed_benchmark_times_plan_defaults_against_both_scipy_peers(tmp_pa
     assert "scipy DE to cost 5, then our polish" in paper.speed_markdown(rows)
     paths = paper.write_speed(rows, tmp_path)
     assert len(paths["csv"].read_text().splitlines()) == 1 + 8
+    assert paths["png"].stat().st_size > 10_000

@@ -325,10 +325,10 @@ def write_outputs(rows: Sequence[RunRow], out_dir: str | Path) -> dict[str, Path
 
 
 def write_speed(rows: Sequence[RunRow], out_dir: str | Path) -> dict[str, Path]:
-    """CSV of every :func:`speed` run and JSON of :func:`speed_summary`."""
+    """CSV of every :func:`speed` run, JSON of :func:`speed_summary` and a PNG (:func:`speed_plot`)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {"csv": out / "speed_runs.csv", "json": out / "speed_summary.json"}
+    paths = {"csv": out / "speed_runs.csv", "json": out / "speed_summary.json", "png": out / "paper_speed.png"}
     with paths["csv"].open("w", newline="") as fh:
         fields = [f for f in RunRow.__dataclass_fields__ if f != "history"]
         writer = csv.DictWriter(fh, fieldnames=fields)
@@ -336,7 +336,38 @@ def write_speed(rows: Sequence[RunRow], out_dir: str | Path) -> dict[str, Path]:
         for r in rows:
             writer.writerow({k: v for k, v in asdict(r).items() if k != "history"})
     paths["json"].write_text(json.dumps(speed_summary(rows), indent=2) + "\n")
+    speed_plot(rows, paths["png"])
     return paths
+
+
+def speed_plot(rows: Sequence[RunRow], path: Path) -> Path:
+    """Time per solve of every :func:`speed` column: median bar, 5-95 % whiskers, log scale."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    summary = speed_summary(rows)
+    names = list(summary)
+    times = [np.array([r.time_s for r in rows if r.method == m]) * 1e3 for m in names]
+    medians = np.array([np.median(t) for t in times])
+    low = medians - np.array([np.percentile(t, 5) for t in times])
+    high = np.array([np.percentile(t, 95) for t in times]) - medians
+    colours = ["tab:grey" if m in (PEER, PEER_HANDOVER) else "tab:blue" for m in names]
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    ax.bar(names, medians, yerr=[low, high], color=colours, capsize=3)
+    for x, v in enumerate(summary.values()):
+        rate = v["success_rate"]
+        label = f"{v['median_time_ms']:.2f} ms" + (f"\n{rate:.0%} success" if rate < 1 else "")
+        ax.annotate(label, (x, medians[x]), textcoords="offset points", xytext=(0, 4), ha="center", fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("time per solve (ms), median and 5-95 %")
+    ax.set_title("two-obstacle scene: plan() with its defaults (blue) against scipy DE (grey)")
+    ax.tick_params(axis="x", rotation=20)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def convergence_plot(rows: Sequence[RunRow], path: Path) -> Path:

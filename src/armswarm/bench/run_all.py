@@ -120,6 +120,8 @@ polish cannot finish (obstacles in the way): same verified answer, far fewer gen
 
 {_speed_summary(speed_rows, cold_ms)}
 
+![Time per solve in the two-obstacle scene, plan() defaults against scipy DE](docs/paper_speed.png)
+
 Where the time goes in a median default PSO-C solve ({budget["total_ms"]:.2f} ms, {budget["evals"]:.0f}
 evaluations), from the per-configuration costs measured above at S = 60: forward kinematics
 {budget["fk_ms"]:.2f} ms, collision checks {budget["collide_ms"]:.2f} ms, and {budget["rest_ms"]:.2f} ms for
@@ -198,7 +200,7 @@ def main(argv=None) -> None:
           args.ik_targets, scale_rows)
     docs = Path(args.doc).resolve().parent / "docs"
     docs.mkdir(exist_ok=True)
-    for name in ("paper_convergence.png", "ik_summary.png"):  # the pictures BENCHMARKS.md shows
+    for name in ("paper_convergence.png", "paper_speed.png", "ik_summary.png"):  # the pictures BENCHMARKS.md shows
         shutil.copyfile(Path(args.out) / name, docs / name)
     print(f"wrote {args.doc} and {args.out}/")
 
