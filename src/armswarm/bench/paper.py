@@ -303,18 +303,24 @@ def report(rows: Sequence[RunRow]) -> str:
     return "\n\n".join(parts)
 
 
+def write_runs_csv(rows: Sequence[RunRow], path: Path) -> Path:
+    """One CSV row per run, every :class:`RunRow` field but the history."""
+    fields = [f for f in RunRow.__dataclass_fields__ if f != "history"]
+    with path.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=fields)
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: v for k, v in asdict(r).items() if k != "history"})
+    return path
+
+
 def write_outputs(rows: Sequence[RunRow], out_dir: str | Path) -> dict[str, Path]:
     """CSV of every run, JSON of the aggregates, the Markdown report and a PNG convergence plot."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"csv": out / "paper_runs.csv", "json": out / "paper_tables.json", "md": out / "paper_tables.md",
              "png": out / "paper_convergence.png"}
-    with paths["csv"].open("w", newline="") as fh:
-        fields = [f for f in RunRow.__dataclass_fields__ if f != "history"]
-        writer = csv.DictWriter(fh, fieldnames=fields)
-        writer.writeheader()
-        for r in rows:
-            writer.writerow({k: v for k, v in asdict(r).items() if k != "history"})
+    write_runs_csv(rows, paths["csv"])
     summary = _with_ms(aggregate(rows))
     paths["json"].write_text(json.dumps({"summary": {str(k): v for k, v in summary.items()},
                                          "paper": {str(k): v for k, v in PAPER_TABLES.items()},
@@ -329,12 +335,7 @@ def write_speed(rows: Sequence[RunRow], out_dir: str | Path) -> dict[str, Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"csv": out / "speed_runs.csv", "json": out / "speed_summary.json", "png": out / "paper_speed.png"}
-    with paths["csv"].open("w", newline="") as fh:
-        fields = [f for f in RunRow.__dataclass_fields__ if f != "history"]
-        writer = csv.DictWriter(fh, fieldnames=fields)
-        writer.writeheader()
-        for r in rows:
-            writer.writerow({k: v for k, v in asdict(r).items() if k != "history"})
+    write_runs_csv(rows, paths["csv"])
     paths["json"].write_text(json.dumps(speed_summary(rows), indent=2) + "\n")
     speed_plot(rows, paths["png"])
     return paths
