@@ -208,3 +208,18 @@ def test_when_rrt_finds_no_path_to_one_goal_configuration_it_tries_the_next(plan
     assert "(the second goal configuration tried)" in p.path_info.message
     np.testing.assert_array_equal(p.q, goals[1])
     assert p.path_info.iterations > 7
+
+
+def test_segment_samples_come_in_bisection_order_and_the_batch_stops_at_a_collision(planar5, rng):
+    from armswarm.path import _bisection_order
+
+    for n in (1, 2, 7, 64, 100):
+        order = _bisection_order(n).astype(int)
+        assert sorted(order) == list(range(n + 1)) and list(order[:2]) == [n, 0]
+    assert list(_bisection_order(8).astype(int)) == [8, 0, 4, 2, 6, 1, 3, 5, 7]
+    scene = aw.paper_scene(2)
+    for _ in range(30):  # the early-stopping query agrees with the full one, free and colliding batches alike
+        Q = rng.uniform(planar5.lower, planar5.upper, size=(int(rng.integers(1, 40)), 5))
+        assert planar5.any_in_collision(Q, scene) == bool(planar5.in_collision(Q, scene).any())
+        assert planar5.any_in_collision(Q, scene, margin=0.5) == bool(planar5.in_collision(Q, scene, margin=0.5).any())
+    assert not planar5.any_in_collision(np.zeros((0, 5)), scene)

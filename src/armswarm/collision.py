@@ -195,6 +195,13 @@ class CollisionWorld:
         result = pin.computeCollisionsInParallel(threads, self._get_pool(), q_pin.T, True)
         return np.asarray(result, dtype=bool)
 
+    def collide_any(self, q_pin: np.ndarray) -> bool:
+        """(S, model.nq) -> True when any configuration collides; the batch stops at the first one."""
+        if self.n_pairs == 0 or len(q_pin) == 0:
+            return False
+        threads = self.threads if len(q_pin) >= PARALLEL_MIN_BATCH else 1
+        return bool(np.any(pin.computeCollisionsInParallel(threads, self._get_pool(), q_pin.T, True, True)))
+
     def collide_one(self, q_pin: np.ndarray) -> bool:
         """One (model.nq,) Pinocchio configuration -> True when any pair collides (the broad phase
         when the world has one, else plain ``computeCollisions``: the quickest for few pairs)."""

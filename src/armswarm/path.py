@@ -6,9 +6,11 @@ geometry beyond it; 1 for a prismatic joint), whatever the configuration. Two ch
 
 * :func:`segment_free` (the planner's fast check) samples a straight segment so that consecutive
   samples are at most ``resolution`` apart in the workspace and tests them with one batched
-  ``in_collision`` call with a security margin of ``resolution / 2`` (a point that enters an
+  ``any_in_collision`` call with a security margin of ``resolution / 2`` (a point that enters an
   obstacle between two samples was within half a step of it at one of them, so nothing slips
-  through; near-contacts closer than the margin count as collisions);
+  through; near-contacts closer than the margin count as collisions). The samples go in
+  bisection order and the batch stops at the first collision, so a blocked segment costs a few
+  samples, not all of them;
 * :func:`certify_path` (the final check, before ``success``) is exact up to the geometry models: a
   segment from ``a`` to ``b`` is free when ``clearance(a) + clearance(b) > 2 * bound(a, b)``
   (every point moves at most ``bound``, and two links at most ``2 * bound`` relative to each other);
@@ -23,6 +25,7 @@ stopping at each waypoint, so the timed motion follows exactly the certified geo
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -87,11 +90,23 @@ def motion_bound(radii: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def segment_free(robot: Robot, scene: Scene, a: np.ndarray, b: np.ndarray, *, radii: np.ndarray,
                  resolution: float, self_collision: bool = True) -> bool:
-    """Fast check of the straight segment a -> b: samples at most ``resolution`` apart, one batched call."""
+    """Fast check of the straight segment a -> b: samples at most ``resolution`` apart, one batched call
+    that stops at the first collision; the far end and the coarse samples come first (bisection
+    order), so a blocked segment is usually refused after a few samples."""
     n = max(1, math.ceil(float(motion_bound(radii, a, b)) / resolution))
-    s = np.linspace(0.0, 1.0, n + 1)[:, None]
+    s = _bisection_order(n)[:, None] / n
     samples = a + s * (b - a)
-    return not robot.in_collision(samples, scene, self_collision=self_collision, margin=0.5 * resolution).any()
+    return not robot.any_in_collision(samples, scene, self_collision=self_collision, margin=0.5 * resolution)
+
+
+@functools.lru_cache(maxsize=256)
+def _bisection_order(n: int) -> np.ndarray:
+    """0..n as floats, the end points first, then the midpoints of ever finer halvings: inner
+    indices sorted by their lowest set bit, largest first (each index once; read-only, cached)."""
+    inner = np.arange(1, n, dtype=np.int64)
+    order = np.concatenate([[n, 0], inner[np.lexsort((inner, -(inner & -inner)))]]).astype(float)
+    order.setflags(write=False)
+    return order
 
 
 def certify_path(robot: Robot, scene: Scene, path: np.ndarray, *, radii: np.ndarray | None = None,

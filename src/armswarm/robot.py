@@ -451,6 +451,13 @@ class Robot:
         hit = world.collide(self.to_pinocchio(arr))
         return bool(hit[0]) if single else hit
 
+    def any_in_collision(self, Q: Any, obstacles: ObstacleLike = None, *, self_collision: bool = True,
+                         margin: float = 0.0) -> bool:
+        """``in_collision(Q, ...).any()``, stopping at the first colliding configuration (in order)."""
+        arr, _ = self.as_batch(Q)
+        world = self.collision_world(obstacles, self_collision=self_collision, margin=margin)
+        return world.collide_any(self.to_pinocchio(arr))
+
     def clearance(self, Q: Any, obstacles: ObstacleLike = None, *, self_collision: bool = True) -> np.ndarray:
         """Minimum signed distance over links vs obstacles and self pairs (negative = penetration).
 
