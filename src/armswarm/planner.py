@@ -69,12 +69,13 @@ class Plan:
         clearance: minimum signed distance of ``q`` to obstacles and itself (negative = penetration),
             on the search geometry: for mesh robots searched on convex hulls, a lower bound of the
             exact distance (``robot.clearance(plan.q, plan.scene)`` gives the exact one).
-        iterations: the swarm's loop count (the paper's: iterations until the tolerance was met).
+        iterations: the swarm's loop count: iterations until its best cost met ``swarm_tol`` (with
+            ``swarm_tol="tol"`` the paper's: until the tolerance was met).
         evaluations: objective evaluations by the swarm (configurations).
         time_s: wall time of the whole plan (swarm, polish, checks) in seconds.
         history: (iterations + 1,) best cost per iteration.
         swarm_error, swarm_time_s: error and time when the swarm stopped, before the polish
-            (the paper's "average error" and "converging time").
+            (with ``swarm_tol="tol"`` the paper's "average error" and "converging time").
         swarm_q: the swarm's own answer, before the polish; swarm_success: whether it alone met
             the tolerance collision-free (the paper's success).
         polished: whether the polish changed ``q``.
