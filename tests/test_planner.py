@@ -177,3 +177,22 @@ def test_plan_summary_and_dict_carry_the_result(planar5):
     assert {"success", "status", "message", "q", "error", "clearance", "iterations", "evaluations",
             "time_s"} <= d.keys()
     assert "SUCCESS [converged]" in p.summary()
+
+
+def test_swarm_fields_describe_where_the_swarm_last_stopped_after_a_resumed_run(planar5):
+    """A goal the polish cannot finish from the first hand-over: the swarm resumes, and the swarm_*
+    fields, history and the per-iteration record all describe its final run."""
+    seen = []
+    p = aw.plan(planar5, (36.86, -5.1), aw.paper_scene(2), seed=0, path=False,
+                callback=lambda s: seen.append(s.iteration))
+    assert p.iterations > 1  # resumed past the first hand-over
+    assert p.swarm_error == pytest.approx(np.linalg.norm(planar5.fk(p.swarm_q)[:2] - (36.86, -5.1)))
+    assert len(p.swarm_best) == len(p.history) == p.iterations + 1
+    assert seen == list(range(p.iterations + 1))  # each iteration shown to the callback once
+
+
+def test_swarm_tol_none_is_the_papers_setting(planar5):
+    a = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=5, path=False, swarm_tol=None)
+    b = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=5, path=False, swarm_tol="tol")
+    np.testing.assert_array_equal(a.q, b.q)
+    assert a.iterations == b.iterations and a.swarm_success

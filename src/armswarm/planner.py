@@ -310,7 +310,7 @@ def plan(
     singularity_band_deg: float | None = None,
     self_collision: bool = True,
     search_geometry: str = "auto",
-    swarm_tol: float | str = "auto",
+    swarm_tol: float | str | None = "auto",
     path: bool = True,
     path_max_iter: int = 3000,
     path_time_budget_s: float = 20.0,
@@ -338,10 +338,10 @@ def plan(
             ``"exact"`` or ``"convex"``; the answer is always verified on the exact geometry.
         swarm_tol: goal cost at which the swarm hands over to the polish (coarse-to-fine):
             ``"auto"`` (default) ``reach / 10`` (:data:`HANDOVER_PER_REACH`), or the tolerances
-            when ``polish=False``; ``"tol"`` the tolerances themselves (the paper's setting: the
-            swarm alone meets the goal); or a number. When the polish cannot finish from the
-            swarm's best, the next-best distinct free members are polished, then the swarm goes on
-            towards half its best cost, until ``max_iter``.
+            when ``polish=False``; ``"tol"`` (or None) the tolerances themselves (the paper's
+            setting: the swarm alone meets the goal); or a number. When the polish cannot finish
+            from the swarm's best, the next-best distinct free members are polished, then the swarm
+            goes on towards half its best cost, until ``max_iter``.
         path: also plan a certified collision-free path start -> goal configuration and time it
             (:mod:`armswarm.path`); ``success`` then requires the path. False: goal configuration only.
         path_max_iter, path_time_budget_s: RRT-Connect's budget when no straight segment is free:
@@ -387,8 +387,12 @@ def plan(
     options = dict(optimizer_options)
     max_iter, user_callback = options.pop("max_iter", 500), options.pop("callback", None)
     swarm_best: list[np.ndarray] = []
+    last_seen = [-1]
 
     def callback(state) -> bool:
+        if state.iteration == last_seen[0]:
+            return False  # a resumed run starts by showing the state its predecessor ended on
+        last_seen[0] = state.iteration
         swarm_best.append(np.array(state.x_best))
         return bool(user_callback(state)) if user_callback is not None else False
 
@@ -396,10 +400,7 @@ def plan(
                     **options)
     result = solver.run(max_iter, target=swarm_stop, callback=callback)
     q_best = np.asarray(result.x, dtype=float)
-    swarm_error, swarm_rotation_error = target.errors(robot, q_best)
     found_free = result.fun < objective.collision_weight
-    swarm_success = bool(target.met(swarm_error, swarm_rotation_error)
-                         and not robot.in_collision(q_best, scene, self_collision=self_collision))
 
     q_final, polished = q_best, False
     while polish and found_free:
@@ -419,6 +420,10 @@ def plan(
         if np.array_equal(result.x, q_best):
             break
         q_best = np.asarray(result.x, dtype=float)
+    # the swarm's own answer where it last stopped (after any resumed runs)
+    swarm_error, swarm_rotation_error = target.errors(robot, q_best)
+    swarm_success = bool(target.met(swarm_error, swarm_rotation_error)
+                         and not robot.in_collision(q_best, scene, self_collision=self_collision))
 
     # Independent re-check of the answer on the exact geometry, whatever the objective said.
     (error, rotation_error), collides, inside = _verify(robot, scene, q_final, target, self_collision)
@@ -482,8 +487,10 @@ def plan(
     )
 
 
-def handover_cost(robot: Robot, goal: Goal, swarm_tol: float | str, polish: bool = True) -> float:
-    """The goal cost at which the swarm stops (see ``swarm_tol`` in :func:`plan`)."""
+def handover_cost(robot: Robot, goal: Goal, swarm_tol: float | str | None, polish: bool = True) -> float:
+    """The goal cost at which the swarm stops (see ``swarm_tol`` in :func:`plan`; None is "tol")."""
+    if swarm_tol is None:
+        swarm_tol = "tol"
     if isinstance(swarm_tol, str):
         if swarm_tol not in SWARM_TOL_MODES:
             raise UnknownChoiceError("swarm_tol", swarm_tol, [*SWARM_TOL_MODES, "a number > 0"])
@@ -577,8 +584,9 @@ def _path_to_some_goal(robot: Robot, scene: Scene, start: np.ndarray, q_best: np
                 yield q
 
     goals = goal_configurations()
-    target = next(goals)
-    found = plan_path(robot, scene, start, target, rng, max_iter=max_iter, time_budget_s=budget_s,
+    first = target = next(goals)
+    found = plan_path(robot, scene, start, target, rng, max_iter=max_iter,
+                      time_budget_s=max(budget_s - (time.perf_counter() - t0), 0.0),
                       straight_first=False, self_collision=self_collision)
     attempts, iterations = 1, found.iterations
     while found.path is None and attempts < RRT_GOAL_ATTEMPTS:
@@ -595,7 +603,8 @@ def _path_to_some_goal(robot: Robot, scene: Scene, start: np.ndarray, q_best: np
                 else f"also tried {attempts - 1} other goal configuration{'s' if attempts > 2 else ''}")
         found = dataclasses.replace(found, iterations=iterations, time_s=time.perf_counter() - t0,
                                     message=f"{found.message} ({note})")
-    return target, found
+    # with no path, the answer stays the best goal configuration (the first tried)
+    return (target if found.path is not None else first), found
 
 
 def _ordinal(n: int) -> str:

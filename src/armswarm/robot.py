@@ -209,11 +209,18 @@ class Robot:
         out._data = self.model.createData()
         out._worlds, out._last_world, out._point_queries = OrderedDict(), None, {}
         out.__dict__.pop("has_meshes", None)  # cached for the exact geometry
+        out.__dict__.pop("_hull_robot", None)
         out._init_args = {**self._init_args, "convex_hulls": True}
         return out
 
     def __reduce__(self):  # pin.Model is rebuilt from the URDF text, so robots cross process boundaries
         return (_rebuild_robot, (self.urdf_text, self._init_args))
+
+    def __copy__(self) -> Robot:
+        """A shallow copy sharing the Pinocchio model (``__reduce__`` would rebuild it from the URDF)."""
+        out = object.__new__(Robot)
+        out.__dict__.update(self.__dict__)
+        return out
 
     @staticmethod
     def _lock(model: pin.Model, geometry: pin.GeometryModel, locked: Mapping[str, float], source: str):

@@ -221,7 +221,7 @@ def speed_markdown(rows: Sequence[RunRow]) -> str:
     what = {PEER: "scipy DE to the tolerance 0.1", PEER_HANDOVER: "scipy DE to cost 5, then our polish"}
     for m, v in summary.items():
         ratio = f"{v['speedup_vs_scipy']:.1f}x" if m != PEER and "speedup_vs_scipy" in v else ""
-        lines.append(f"| {m} | {what.get(m, 'plan() defaults')} | {v['success_rate']:.0%} "
+        lines.append(f"| {m} | {what.get(m, 'plan() defaults, path=False')} | {v['success_rate']:.0%} "
                      f"| {v['median_time_ms']:.2f} | {v['p95_time_ms']:.2f} | {v['median_evals']:.0f} "
                      f"| {v['median_iterations']:.0f} | {ratio} |")
     return "\n".join(lines)
@@ -363,7 +363,7 @@ def speed_plot(rows: Sequence[RunRow], path: Path) -> Path:
         ax.annotate(label, (x, medians[x]), textcoords="offset points", xytext=(0, 4), ha="center", fontsize=8)
     ax.set_yscale("log")
     ax.set_ylabel("time per solve (ms), median and 5-95 %")
-    ax.set_title("two-obstacle scene: plan() with its defaults (blue) against scipy DE (grey)")
+    ax.set_title("two-obstacle scene: plan(..., path=False) with its defaults (blue) against scipy DE (grey)")
     ax.tick_params(axis="x", rotation=20)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
