@@ -158,10 +158,13 @@ def _run_scipy(robot, scene: int, run: int, seed: int, handover: bool = False, m
     if handover and res.fun < objective.collision_weight:
         q, _ = polish_configuration(robot, swarm_q, goal, sc)
     elapsed = time.perf_counter() - start
-    swarm_error = float(np.linalg.norm(robot.fk(swarm_q) - goal.position))
-    error = float(np.linalg.norm(robot.fk(q) - goal.position))
-    success = error <= tol and not robot.in_collision(q, sc)
-    swarm_success = swarm_error <= tol and not robot.in_collision(swarm_q, sc)
+
+    def checked(x: np.ndarray) -> tuple[float, bool]:  # (error, within tol and collision-free)
+        err = float(np.linalg.norm(robot.fk(x) - goal.position))
+        return err, err <= tol and not robot.in_collision(x, sc)
+
+    swarm_error, swarm_success = checked(swarm_q)
+    error, success = (swarm_error, swarm_success) if q is swarm_q else checked(q)
     return RunRow(scene, PEER_HANDOVER if handover else PEER, run, seed, success, swarm_success,
                   "converged" if success else "max_iter", swarm_error, error, swarm_time, elapsed, len(history),
                   objective.n_evals, history, mode)
