@@ -7,7 +7,7 @@ import pytest
 from geometry2d import arm_hits_polygons, arm_self_intersects, planar_chain_points
 
 import armswarm as aw
-from armswarm.optim import METHODS
+from armswarm.optim import METHODS, Solver
 from armswarm.scenarios import PAPER_OBSTACLE_1, PAPER_OBSTACLE_2
 
 LENGTHS = np.full(5, 10.0)
@@ -179,14 +179,18 @@ def test_plan_summary_and_dict_carry_the_result(planar5):
     assert "SUCCESS [converged]" in p.summary()
 
 
-def test_swarm_fields_describe_where_the_swarm_last_stopped_after_a_resumed_run(planar5):
+def test_swarm_fields_describe_where_the_swarm_last_stopped_after_a_resumed_run(planar5, monkeypatch):
     """A goal the polish cannot finish from the first hand-over: the swarm resumes, and the swarm_*
     fields, history and the per-iteration record all describe its final run."""
+    runs = []
+    run = Solver.run
+    monkeypatch.setattr(Solver, "run", lambda self, *a, **k: runs.append(self.iteration) or run(self, *a, **k))
     seen = []
-    p = aw.plan(planar5, (36.86, -5.1), aw.paper_scene(2), seed=0, path=False,
-                callback=lambda s: seen.append(s.iteration))
-    assert p.iterations > 1  # resumed past the first hand-over
-    assert p.swarm_error == pytest.approx(np.linalg.norm(planar5.fk(p.swarm_q)[:2] - (36.86, -5.1)))
+    goal = (28.2, 39.31)
+    p = aw.plan(planar5, goal, aw.paper_scene(2), seed=0, path=False, callback=lambda s: seen.append(s.iteration))
+    assert len(runs) > 1 and runs[-1] > 0  # the swarm resumed past its first hand-over
+    assert p.success
+    assert p.swarm_error == pytest.approx(np.linalg.norm(planar5.fk(p.swarm_q)[:2] - goal))
     assert len(p.swarm_best) == len(p.history) == p.iterations + 1
     assert seen == list(range(p.iterations + 1))  # each iteration shown to the callback once
 

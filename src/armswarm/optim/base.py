@@ -9,6 +9,7 @@ Nothing here knows about a particular method. Conventions used throughout :mod:`
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -19,7 +20,7 @@ from ..errors import InvalidInputError, UnknownChoiceError
 
 __all__ = [
     "BOUNDS_MODES", "INITS", "IterState", "OptimizeResult", "as_generator", "evaluate",
-    "initial_population", "latin_hypercube", "parse_bounds",
+    "initial_population", "latin_hypercube", "parse_bounds", "uniform_block",
 ]
 
 #: Valid ``bounds_mode`` values.
@@ -42,6 +43,27 @@ def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
         return np.random.default_rng(seed)
     raise InvalidInputError(f"seed must be None, a non-negative int or a numpy.random.Generator; "
                             f"got {seed!r}")
+
+
+#: numpy's bit generators whose raw outputs are full 64-bit words (MT19937's are 32-bit ones)
+_RAW64 = (np.random.PCG64, np.random.PCG64DXSM, np.random.Philox, np.random.SFC64)
+
+
+def uniform_block(rng: np.random.Generator, shape: tuple[int, ...], scale: Any = 1.0) -> np.ndarray:
+    """Uniform draws in ``[0, 1)`` of shape ``shape``, times ``scale`` (broadcast against ``shape``).
+
+    For the large blocks of random numbers the swarm methods draw. With numpy's 64-bit bit
+    generators (PCG64, numpy's default, and PCG64DXSM, Philox, SFC64) every raw 64-bit output gives
+    two draws of 32-bit resolution (multiples of ``2**-32``), read in little-endian order so that
+    every platform gets the same numbers: about twice as fast as ``rng.random``. Other bit
+    generators use ``rng.random``. Either way the draws depend only on the generator's state.
+    """
+    n = math.prod(shape)
+    bits = rng.bit_generator
+    if isinstance(bits, _RAW64):
+        words = bits.random_raw((n + 1) // 2).astype("<u8", copy=False).view("<u4")[:n].reshape(shape)
+        return np.multiply(words, np.multiply(scale, 2.0**-32))
+    return np.multiply(rng.random(shape), scale)
 
 
 def parse_bounds(bounds: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -108,7 +130,7 @@ def initial_population(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray,
     m = size - k
     unit = rng.random((m, lo.size)) if init == "uniform" else latin_hypercube(rng, m, lo.size)
     X = lo + (hi - lo) * unit
-    np.clip(X, lo, hi, out=X)  # lo + w * u can round past hi
+    np.minimum(X, hi, out=X)  # lo + w * u can round past hi (np.clip is slower)
     if k:
         X = np.concatenate([x0, X])
     return X
@@ -133,27 +155,30 @@ def check_x0(x0: Any, lo: np.ndarray, hi: np.ndarray, size: int) -> np.ndarray |
     return a
 
 
-def evaluate(fun: Objective, X: np.ndarray) -> np.ndarray:
+def evaluate(fun: Objective, X: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """Costs ``fun(X)`` as a new ``(M,)`` float array for ``X`` of shape ``(M, N)``; NaN becomes ``+inf``.
+
+    With ``out`` (an ``(M,)`` float array) the costs are written there and ``out`` is returned.
 
     Raises :class:`InvalidInputError` when ``fun`` does not return one number per row.
     """
-    out = fun(X)
+    returned = fun(X)
     try:
-        f = np.asarray(out, dtype=float)
+        f = np.asarray(returned, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"fun must return an array of {X.shape[0]} numbers (one cost per row of X); "
                                 f"could not convert its result ({exc})") from None
     if f.shape != (X.shape[0],):
         raise InvalidInputError(f"fun must return costs of shape ({X.shape[0]},), one per row of X with "
                                 f"shape {X.shape}; it returned shape {f.shape}")
-    return np.fmin(f, np.inf)  # NaN -> +inf in one call (fmin ignores NaN); always a new array
+    return np.fmin(f, np.inf, out)  # NaN -> +inf in one call (fmin ignores NaN); never fun's array
 
 
 class BoxBounds:
     """Keeps points inside ``[lo, hi]`` by clipping or reflecting; precomputes full-size bounds.
 
-    ``apply(X, V)`` works in place on ``X`` where it can and returns the bounded array; when a
+    ``apply(X, V)`` returns the bounded array (``X`` itself in ``"clip"`` mode without ``V``, a new
+    array otherwise); points already inside are returned exactly as they were. When a
     velocity array ``V`` (same shape) is given it is updated in place: set to 0 on clipped
     coordinates (``"clip"``), sign-flipped on coordinates that end up mirrored (``"reflect"``).
     Arrays of the population's shape ``(S, N)`` use precomputed ``(S, N)`` bound arrays (numpy
@@ -171,9 +196,18 @@ class BoxBounds:
         self.HI = np.broadcast_to(hi, shape).copy()
         self.W = self.HI - self.LO
         self.W2 = 2.0 * self.W
+        #: ``apply(X, V)`` for population-shaped ``X`` with velocities ``V``: the swarm's hot path
+        self.apply_moved = self._clip_moved if mode == "clip" else self.apply
+
+    def _clip_moved(self, X: np.ndarray, V: np.ndarray, LO: np.ndarray | None = None,
+                    HI: np.ndarray | None = None) -> np.ndarray:
+        Xc = np.maximum(X, self.LO if LO is None else LO)
+        np.minimum(Xc, self.HI if HI is None else HI, out=Xc)
+        np.putmask(V, np.not_equal(Xc, X), 0.0)  # quicker than copyto(where=) and than V *= (Xc == X)
+        return Xc
 
     def apply(self, X: np.ndarray, V: np.ndarray | None = None) -> np.ndarray:
-        """Bring ``X`` (``(M, N)``, modified in place) into the box; see the class docstring for ``V``."""
+        """Bring ``X`` ``(M, N)`` into the box (may modify ``X``); see the class docstring for ``V``."""
         if X.shape == self.shape:
             LO, HI, W, W2 = self.LO, self.HI, self.W, self.W2
         else:
@@ -182,18 +216,16 @@ class BoxBounds:
             if V is None:
                 np.maximum(X, LO, out=X)
                 return np.minimum(X, HI, out=X)
-            Xc = np.maximum(X, LO)
-            np.minimum(Xc, HI, out=Xc)
-            np.copyto(V, 0.0, where=Xc != X)  # 3x quicker than V *= (Xc == X)
-            return Xc
+            return self._clip_moved(X, V, LO, HI)
         # reflect: fold the offset from lo into [0, 2w), mirror the upper half back into [0, w]
-        Y = np.subtract(X, LO, out=X)
+        Y = np.subtract(X, LO)
         np.mod(Y, W2, out=Y)
-        mirrored = Y > W
+        mirrored = Y > W  # only outside coordinates: x - lo <= hi - lo = w inside
         np.subtract(W2, Y, out=Y, where=mirrored)
         Y += LO
         np.maximum(Y, LO, out=Y)  # rounding of lo + (hi - lo)
         np.minimum(Y, HI, out=Y)
+        np.copyto(Y, X, where=(X >= LO) & (X <= HI))  # inside stays exact (lo + (x - lo) can round)
         if V is not None:
             np.negative(V, out=V, where=mirrored)
         return Y

@@ -122,28 +122,37 @@ class DEEngine:
 
     restart = start
 
+    def set_rows(self, k: int, q: int) -> None:
+        """Nothing to set up: the solver puts DE's elites back itself, and DE has no special rows."""
+
     def refill(self, rng: np.random.Generator, n_gen: int) -> None:
         """Draw the random numbers of the next ``n_gen`` generations (donors and crossover masks)."""
         S, N = self.size, self.box.lo.size
         self._donors = de_donor_indices(rng.random((n_gen, S, 3))).transpose(0, 2, 1).copy()
         self._take = de_crossover_mask(rng.random((n_gen, S, N)), self.p.cf)  # K ~ U[0, 1]
 
-    def propose(self, b: int, t: int, X: np.ndarray, f: np.ndarray,
-                special: np.ndarray | None) -> np.ndarray:
-        """Trial vectors for every target, inside the box, from generation ``b`` of the random block."""
+    def propose(self, b: int, t: int, X: np.ndarray, f: np.ndarray, rows: np.ndarray | None = None,
+                top: np.ndarray | None = None) -> np.ndarray:
+        """Trial vectors for every target, inside the box, from generation ``b`` of the random block.
+
+        (``rows`` and ``top`` are for the swarm engines' elites; DE's go back after selection.)
+        """
         base = int(f.argmin()) if self.p.base == "best" else None
         donor = de_mutation(X, self._donors[b], self.p.mf, base)
         return self.box.apply(de_crossover(X, donor, self._take[b]))
 
     def accept(self, X: np.ndarray, f: np.ndarray, T: np.ndarray,
-               fT: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Select; return the new population, its costs, and its best point and cost.
+               fT: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Select; return the new population, its costs, and its best cost.
 
         The mask of rows whose trial was taken is kept in ``self.taken``.
         """
         Xn, fn, self.taken = de_select(X, f, T, fT)
-        i = int(fn.argmin())
-        return Xn, fn, Xn[i], float(fn[i])
+        return Xn, fn, float(fn.min())
+
+    def best_point(self, X: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """A copy of the best member of the population ``X`` with costs ``f``."""
+        return X[f.argmin()].copy()
 
     def memory(self, X: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The population reported in the result: the population itself."""

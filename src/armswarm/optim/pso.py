@@ -19,9 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidInputError
-from .base import BoxBounds
+from .base import BoxBounds, uniform_block
 
 __all__ = ["PSOCParams", "PSOWParams", "constriction_factor", "inertia_weight"]
+
+_add, _subtract, _multiply, _minimum, _maximum, _less = (np.add, np.subtract, np.multiply, np.minimum,
+                                                          np.maximum, np.less)
 
 
 def _check_acc(c1: float, c2: float, what: str) -> None:
@@ -89,13 +92,13 @@ class PSOEngine:
     Initial (and restart) velocities follow SPSO 2007: ``v = (u - x) / 2`` with ``u`` a uniform
     random point of the box, then clamped. The velocity clamp is ``|v| <= velocity_clamp * (hi - lo)``
     per coordinate, applied after every update (``None``: no clamp). Personal bests ``P`` and the
-    global best (broadcast to all rows, ``G``) live in one ``(2, S, N)`` array so that
-    ``[p - x, g - x]`` is a single subtraction.
+    global best (broadcast to all rows, ``G``) are ``(S, N)`` arrays, and ``[p - x, g - x]`` is one
+    ``(2, S, N)`` array that the block's ``[c1 r1, c2 r2]`` multiply at once.
     """
 
     name = "pso"
     min_pop = 1
-    n_special = 0
+    n_special = 0  # rows that move by a special rule (QA rows in qPSO)
     elites_after = False  # elites take pre-chosen rows, which are then neither moved nor evaluated
 
     def __init__(self, params: PSOWParams | PSOCParams, box: BoxBounds, size: int,
@@ -115,18 +118,31 @@ class PSOEngine:
         self._c = np.array([scale * params.c1, scale * params.c2])[:, None, None]
         self.vmax = None if velocity_clamp is None else velocity_clamp * box.W
         self._nvmax = None if velocity_clamp is None else -self.vmax
-        self.PG = np.empty((2, size, n))
-        self.P, self.G = self.PG[0], self.PG[1]
+        self.P, self.G = np.empty((size, n)), np.empty((size, n))  # G: g in every row
         self.D = np.empty((2, size, n))
+        self._D0, self._D1 = self.D
+        self.V = np.empty((size, n))  # filled by start
+        self._w_end = np.full((size, n), self._w[1])  # w after w_iters, full-size: quicker than a scalar
+        self._better = np.empty(size, dtype=bool)  # rows whose personal best improves, see accept
+        self._better_rows = self._better[:, None]
+        self.set_rows(0, 0)
+
+    def set_rows(self, k: int, q: int) -> None:
+        """``k`` elites and ``q`` special rows per generation (as the solver chose them)."""
+        self.n_elites, self.n_special = k, q
+        # the points written into the injected rows (k elites, then q special points): one scatter
+        self._inject = np.empty((k + q, self.n))
+        self._inject_elites = self._inject[:k]
 
     def start(self, X: np.ndarray, f: np.ndarray, rng: np.random.Generator) -> None:
         """(Re)initialise velocities and bests from the population ``X`` with costs ``f``."""
         box = self.box
-        V = 0.5 * (box.lo + box.width * rng.random(X.shape) - X)
-        self.V = self._clamp(V)
+        V = self.V
+        V[...] = 0.5 * (box.lo + box.width * rng.random(X.shape) - X)
+        self._clamp(V)
         self.P[...] = X
         self.fP = f.copy()
-        i = int(f.argmin())
+        i = f.argmin()  # ig stays a numpy integer: it is added to index arrays
         self.ig = i
         self.fg = float(f[i])
         self.G[...] = X[i]
@@ -135,9 +151,7 @@ class PSOEngine:
 
     def refill(self, rng: np.random.Generator, n_gen: int) -> None:
         """Draw ``c1 r1`` and ``c2 r2`` for the next ``n_gen`` generations, shape ``(n_gen, 2, S, N)``."""
-        C = rng.random((n_gen, 2, self.size, self.n))
-        C *= self._c
-        self._C = C
+        self._C = uniform_block(rng, (n_gen, 2, self.size, self.n), self._c)
         # a converged particle's velocity decays geometrically; flush it to 0 long before it turns
         # subnormal (subnormal arithmetic is ~100x slower). |v| < 1e-200 never moves a position.
         V = self.V
@@ -151,37 +165,60 @@ class PSOEngine:
 
     def _move(self, b: int, t: int, X: np.ndarray) -> np.ndarray:
         """Update the velocities in place; return the unbounded new positions ``X + V`` (a new array)."""
+        # positional outputs throughout: each ufunc call is ~0.05 us quicker than with out=
         ws, we, wt = self._w
-        D = np.subtract(self.PG, X, out=self.D)  # [p - x, g - x]
-        D *= self._C[b]  # [c1 r1 (p - x), c2 r2 (g - x)]
-        V = self.V
-        V *= ws + (we - ws) * (min(t - 1, wt) / wt)
-        V += D[0]
-        V += D[1]
+        D, D0, D1, V = self.D, self._D0, self._D1, self.V
+        _subtract(self.P, X, D0)  # two subtractions are quicker than one broadcasting X
+        _subtract(self.G, X, D1)
+        _multiply(D, self._C[b], D)  # [c1 r1 (p - x), c2 r2 (g - x)]
+        _multiply(V, self._w_end if t > wt else ws + (we - ws) * ((t - 1) / wt), V)  # inertia_weight(t, ...)
+        _add(V, D0, V)
+        _add(V, D1, V)
         vmax = self.vmax
         if vmax is not None:
-            np.minimum(V, vmax, out=V)
-            np.maximum(V, self._nvmax, out=V)
-        return X + V
+            _minimum(V, vmax, out=V)  # (np.minimum/maximum deprecate a positional output)
+            _maximum(V, self._nvmax, out=V)
+        return _add(X, V)
 
-    def propose(self, b: int, t: int, X: np.ndarray, f: np.ndarray,
-                special: np.ndarray | None) -> np.ndarray:
-        """New positions of every particle, inside the box (velocities zeroed/flipped at the walls)."""
-        return self.box.apply(self._move(b, t, X), self.V)
+    def _special_points(self, b: int) -> None:
+        """Write the special rows' points into ``self._inject[k:]`` (plain PSO has none)."""
+
+    def propose(self, b: int, t: int, X: np.ndarray, f: np.ndarray, rows: np.ndarray | None,
+                top: np.ndarray | None) -> np.ndarray:
+        """New positions of every particle, inside the box (velocities zeroed/flipped at the walls).
+
+        ``rows`` (``k + q`` distinct rows, or None) take the points ``X[top]`` of the ``k`` elites,
+        then the ``q`` special points, instead of their move; they keep the velocity of the move.
+        """
+        Xn = self._move(b, t, X)
+        if rows is not None:
+            if top is not None:
+                X.take(top, 0, self._inject_elites)
+            self._special_points(b)
+            Xn[rows] = self._inject
+        return self.box.apply_moved(Xn, self.V)
 
     def accept(self, X: np.ndarray, f: np.ndarray, Xn: np.ndarray,
-               fn: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Move the swarm to ``Xn``; update personal bests (strictly better) and the global best."""
-        better = fn < self.fP
-        np.copyto(self.P, Xn, where=better[:, None])
-        fP = np.minimum(self.fP, fn, out=self.fP)
-        i = int(fP.argmin())
-        fi = float(fP[i])
+               fn: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Move the swarm to ``Xn``; update personal bests (strictly better) and the global best.
+
+        Returns the new positions, their costs, and the best personal-best cost.
+        """
+        fP = self.fP
+        _less(fn, fP, self._better)
+        np.copyto(self.P, Xn, where=self._better_rows)
+        _minimum(fP, fn, out=fP)
+        fi = float(fP.min())
         if fi < self.fg:
+            i = fP.argmin()
             self.fg = fi
             self.ig = i
             self.G[...] = self.P[i]
-        return Xn, fn, self.P[i], fi
+        return Xn, fn, fi
+
+    def best_point(self, X: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """A copy of the global best (the solver's best point: no position beats a personal best)."""
+        return self.P[self.ig].copy()
 
     def memory(self, X: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The population reported in the result: the personal bests and their costs (copies)."""

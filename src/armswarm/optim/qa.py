@@ -16,10 +16,13 @@ Choices made here:
   never the current best particle nor one whose row receives an elite (see ``Solver``); their
   velocity is updated by the PSO rule as usual and only their position is replaced by ``R*``;
   ``q`` is capped at ``S - 1 - n_elites``;
-* guard: where the step ``R* - R1`` is not finite or longer than the box width in that coordinate
-  (zero or tiny denominator, collinear points, non-finite costs), the coordinate falls back to a
-  uniform random point between ``R1`` and ``R2``;
+* guard: where the step ``R* - R1`` is not shorter than the box width in that coordinate or not
+  finite (zero or tiny denominator, collinear points, non-finite costs), the coordinate falls back
+  to a uniform random point between ``R1`` and ``R2``;
 * ``R*`` is then kept in the box by the solver's ``bounds_mode`` like any other move.
+
+The solver's form is :class:`QAWorkspace`: preallocated buffers, and a guard that needs no division
+(``|num| < 2 width |den|``), so that ``np.errstate`` is only entered when costs are infinite or huge.
 """
 
 from __future__ import annotations
@@ -30,13 +33,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidInputError
-from .base import BoxBounds
+from .base import BoxBounds, uniform_block
 from .pso import PSOEngine, _check_acc, constriction_factor
 
-__all__ = ["QPSOCParams", "QPSOWParams", "qa_partner_indices", "qa_points", "qa_vertex"]
+__all__ = ["QPSOCParams", "QPSOWParams", "qa_partner_indices", "qa_points", "QAWorkspace", "qa_vertex"]
 
 #: Smallest swarm the QA operator can run with (the global best plus two distinct others).
 MIN_POP = 3
+#: Bound on |QA intermediates| below which the solver skips ``np.errstate`` (4x below float max).
+_NO_OVERFLOW = 1e300
+
+_add, _subtract, _multiply, _divide, _abs, _less = np.add, np.subtract, np.multiply, np.divide, np.abs, np.less
 
 
 def _check_share(share: float) -> None:
@@ -115,32 +122,80 @@ def qa_partner_indices(u: np.ndarray, ig: int, size: int) -> np.ndarray:
 
 def qa_points(r1: np.ndarray, f1: float, R: np.ndarray, fR: np.ndarray, r: np.ndarray,
               width: np.ndarray) -> np.ndarray:
-    """Guarded QA points ``R*``, shape ``(q, N)``.
+    """Guarded QA points ``R*``, shape ``(q, N)`` (a new array; the inputs are not modified).
 
-    ``r1`` ``(N,)`` (or its rows repeated, ``(q, N)``) with cost ``f1``; ``R`` ``(2, q, N)`` the
-    points ``R2, R3`` with costs ``fR`` ``(2, q)``; ``r`` ``(q, N)`` uniform draws for the fallback;
-    ``width`` ``(N,)`` or ``(q, N)`` the box width.
-    Computed relative to ``r1`` (``u = R2 - r1``, ``v = R3 - r1``), which is the formula of
-    :func:`qa_vertex` rearranged::
+    ``r1`` ``(N,)`` or ``(q, N)`` with cost ``f1``; ``R`` ``(2, q, N)`` the points ``R2, R3`` with
+    costs ``fR`` ``(2, q)``; ``r`` ``(q, N)`` uniform draws for the fallback; ``width`` ``(N,)`` or
+    ``(q, N)`` the box width. Computed relative to ``r1`` (``u = R2 - r1``, ``v = R3 - r1``), which
+    is the formula of :func:`qa_vertex` rearranged::
 
         R* = r1 + 0.5 (v² (f2 - f1) - u² (f3 - f1)) / (v (f2 - f1) - u (f3 - f1))
 
-    Where the step ``R* - r1`` is non-finite or longer than ``width``, ``R* = r1 + r u`` instead
-    (uniform between ``r1`` and ``R2``). ``R*`` is not clipped here.
+    Where the step ``R* - r1`` is not shorter than ``width`` or not finite (zero or tiny
+    denominator, collinear points, non-finite costs), ``R* = r1 + r u`` instead (uniform between
+    ``r1`` and ``R2``). ``R*`` is not clipped here.
     """
+    q, n = np.shape(r)
+    full = (2, q, n)
+    ws = QAWorkspace(np.broadcast_to(np.asarray(r1, dtype=float), full),
+                     np.broadcast_to(np.asarray(f1, dtype=float), full),
+                     np.broadcast_to(np.asarray(width, dtype=float), (q, n)))
+    ws.R[...] = R
+    ws.F[...] = np.asarray(fR, dtype=float)[::-1, :, None]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        D = np.subtract(R, r1)  # [u, v]
-        df = np.subtract(fR, f1)  # [f2 - f1, f3 - f1]
-        E = D * df[::-1, :, None]  # [u (f3 - f1), v (f2 - f1)]
-        den = np.subtract(E[1], E[0])
-        E *= D
-        h = np.subtract(E[1], E[0])
-        h /= den
-        h *= 0.5
-        ok = np.abs(h) <= width
-        step = np.where(ok, h, r * D[0])
-        step += r1
-    return step
+        return ws.points(np.asarray(r, dtype=float)).copy()
+
+
+class QAWorkspace:
+    """The guarded QA step of :func:`qa_points` on ``q`` rows of ``N`` coordinates, with its buffers.
+
+    ``r1`` and ``f1`` ``(2, q, N)`` are the best point and its cost repeated, ``width`` ``(q, N)``;
+    they are read at every call, so they may be views of arrays that change. ``out`` ``(q, N)``
+    (contiguous) receives the points; by default a buffer of the workspace.
+
+    Per call, load :attr:`R` ``(2, q, N)`` with the points ``[R2, R3]`` and :attr:`F`
+    ``(2, q, N)`` with the *other* point's cost ``[f3, f2]``, each repeated along the row
+    (``fP.take(J, out=ws.F)`` with a ``(2, q, N)`` index), then call :meth:`points`. Nothing is
+    allocated per call and every operand is contiguous and of one shape: numpy's broadcasting and
+    strided loops cost as much as the arithmetic at these sizes.
+
+    The guard needs no division, ``|v² a - u² c| < 2 width |v a - u c|`` (``a = f2 - f1``,
+    ``c = f3 - f1``), so only accepted coordinates are divided: finite inputs of moderate size
+    raise no floating-point warning. Callers with non-finite or huge costs wrap the call in
+    ``np.errstate``.
+    """
+
+    def __init__(self, r1: np.ndarray, f1: np.ndarray, width: np.ndarray, out: np.ndarray | None = None):
+        q, n = width.shape
+        full = (2, q, n)
+        self.R = np.empty(full)  # [R2, R3], then [u, v] = [R2 - r1, R3 - r1]
+        self.F = np.empty(full)  # [f3, f2], then [c, a], [u c, v a], [u² c, v² a]
+        A, B = np.empty(full), np.empty(full)  # A: [2 den, num]; B: [2 width |den|, |num|]
+        step = np.empty((q, n)) if out is None else out
+        self._bufs = (self.R, r1, f1, width, self.R[0], r1[0], self.F, self.F[0], self.F[1], A, A[0],
+                      A[1], B, B[0], B[1], np.empty((q, n), dtype=bool), step)
+
+    def points(self, r: np.ndarray) -> np.ndarray:
+        """``R*`` for the loaded points into ``out``, with ``r`` ``(q, N)`` the fallback draws.
+
+        The next call overwrites the result; :attr:`R` and :attr:`F` are overwritten too.
+        """
+        D, r1, f1, width, u, g, E, E0, E1, A, A0, A1, B, B0, B1, ok, step = self._bufs
+        sub, mul = _subtract, _multiply  # positional outputs: each call is ~0.05 us quicker than out=
+        sub(D, r1, D)  # [u, v]
+        sub(E, f1, E)  # [c, a] = [f3 - f1, f2 - f1]
+        mul(E, D, E)  # [u c, v a]
+        sub(E1, E0, A0)  # den = v a - u c
+        mul(E, D, E)  # [u² c, v² a]
+        sub(E1, E0, A1)  # num = v² a - u² c
+        _add(A0, A0, A0)  # 2 den (an array operand is quicker than the scalar 2.0)
+        _abs(A, B)
+        mul(B0, width, B0)
+        _less(B1, B0, ok)  # |num / (2 den)| < width; false where den = 0 or not finite
+        mul(r, u, step)  # fallback r u
+        _divide(A1, A0, step, where=ok)
+        _add(step, g, step)
+        return step
 
 
 class QPSOEngine(PSOEngine):
@@ -151,29 +206,73 @@ class QPSOEngine(PSOEngine):
 
     def __init__(self, params: QPSOWParams | QPSOCParams, box: BoxBounds, size: int,
                  velocity_clamp: float | None):
+        wmax = float(box.width.max())
+        # |QA intermediates| <= max(w, w²) * (cost spread); see _check_safe
+        self._overflow_scale = max(wmax, wmax * wmax)
         super().__init__(params, box, size, velocity_clamp)
         q = int(round(params.qa_share * size))
-        self.n_special = q
+        self.n_special = q  # until the solver caps it with set_rows
         self.doubles_per_iter += q * (2 + self.n)  # partner draws, fallback draws
 
-    def set_special(self, q: int) -> None:
-        """The number of QA rows per iteration, as capped by the solver."""
-        self.n_special = q
+    def set_rows(self, k: int, q: int) -> None:
+        """``k`` elites and ``q`` QA rows per generation, and the QA buffers."""
+        super().set_rows(k, q)
+        n, G = self.n, self.G
+        # full-size operands (rows of G, which holds g in every row) avoid numpy's slow broadcasting
+        G2 = G[:2 * q].reshape(2, q, n) if 2 * q <= self.size else np.broadcast_to(G[:q], (2, q, n))
+        self._F1 = np.empty((2, q, n))  # fg in every entry, refilled when fg changes
+        self._qa = QAWorkspace(G2, self._F1, self.box.W[:q], out=self._inject[k:])
+        self._J = np.empty(2 * q * (1 + n), dtype=np.intp)  # partner indices, see refill
+        self._J_rows = self._J[:2 * q].reshape(2, q)
+        self._J_costs = self._J[2 * q:].reshape(2, q, n)
+        self._fg_seen: float | None = None  # the fg that _F1 holds and _safe was checked for
+        self._safe = False
+
+    def start(self, X: np.ndarray, f: np.ndarray, rng: np.random.Generator) -> None:
+        super().start(X, f, rng)
+        self._f_hi = float(self.fP.max())  # personal-best costs only fall until the next (re)start
+        self._fg_seen = None
+
+    restart = start
 
     def refill(self, rng: np.random.Generator, n_gen: int) -> None:
         """PSO draws plus, per generation, QA partner offsets ``(2, q)`` and fallback draws ``(q, N)``."""
         super().refill(rng, n_gen)
-        q = self.n_special
-        self._off = qa_partner_offsets(rng.random((n_gen, q, 2)), self.size).transpose(0, 2, 1) + 1
-        self._r = rng.random((n_gen, q, self.n))
+        q, n = self.n_special, self.n
+        # per generation, one row of partner indices minus ig: the partners' rows [j2, j3] (2 q), then
+        # for their costs [j3, j2] repeated along each row (2 q N); one addition of ig makes both
+        off = self._off = np.empty((n_gen, 2 * q * (1 + n)), dtype=np.intp)
+        rows = off[:, :2 * q].reshape(n_gen, 2, q)
+        rows[...] = qa_partner_offsets(uniform_block(rng, (n_gen, q, 2)), self.size).transpose(0, 2, 1)
+        rows += 1
+        off[:, 2 * q:].reshape(n_gen, 2, q, n)[...] = rows[:, ::-1, :, None]
+        self._r = uniform_block(rng, (n_gen, q, n))
 
-    def propose(self, b: int, t: int, X: np.ndarray, f: np.ndarray,
-                special: np.ndarray | None) -> np.ndarray:
-        """PSO move for every particle, then the ``special`` rows jump to their QA point."""
-        Xn = self._move(b, t, X)
-        if special is not None:
-            J = self._off[b] + self.ig  # taken modulo the swarm size ("wrap")
-            q = J.shape[1]  # full-size rows of g and of the width avoid slow inner broadcasting
-            Xn[special] = qa_points(self.G[:q], self.fg, self.P.take(J, axis=0, mode="wrap"),
-                                    self.fP.take(J, mode="wrap"), self._r[b], self.box.W[:q])
-        return self.box.apply(Xn, self.V)
+    def _check_safe(self) -> bool:
+        """True when the QA arithmetic can neither overflow nor meet a non-finite cost.
+
+        Partners' costs lie in ``[fg, f_hi]`` and ``|u|, |v| <= width``, so every intermediate is at
+        most ``4 max(w, w²) (f_hi - fg)``; NaN (all costs infinite) compares false.
+        """
+        if (self._f_hi - self.fg) * self._overflow_scale <= _NO_OVERFLOW:
+            return True
+        self._f_hi = float(self.fP.max())  # the bound may be stale (an infinite start cost improved)
+        return (self._f_hi - self.fg) * self._overflow_scale <= _NO_OVERFLOW
+
+    def _special_points(self, b: int) -> None:
+        """The QA points of block generation ``b`` into ``self._inject[k:]``."""
+        if not self.n_special:
+            return
+        ws = self._qa
+        _add(self._off[b], self.ig, self._J)
+        self.P.take(self._J_rows, 0, ws.R, "wrap")  # the method (np.take(out=...) is 2x slower), positionally
+        self.fP.take(self._J_costs, None, ws.F, "wrap")
+        if self.fg != self._fg_seen:  # the global best improved (or a start)
+            self._fg_seen = self.fg
+            self._F1.fill(self.fg)
+            self._safe = self._check_safe()
+        if self._safe or self._check_safe():
+            ws.points(self._r[b])
+        else:
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                ws.points(self._r[b])

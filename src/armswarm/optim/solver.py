@@ -18,14 +18,16 @@
    are not the current best:
 
    * PSO / qPSO: ``k`` random rows other than the previous best take the ``k`` elites *instead of*
-     moving (those rows are not evaluated, so an iteration costs ``S - k`` evaluations);
+     moving (those rows are not evaluated, so an iteration costs ``S - k`` evaluations; they keep
+     the velocity their particle's move computed);
    * DE: greedy selection already keeps an elite unless its own trial beat it, so only those
      displaced elites are put back, each in a random row that is neither the new best nor an
      elite's row (putting back all ``k`` would fill the population with copies and collapse it).
 
 Random numbers are drawn from the solver's own Generator for blocks of up to 64 generations at a
 time (fewer, larger calls); the draw sequence depends only on the run's history, so a seed
-reproduces a run bit for bit, and a shorter run is a prefix of a longer one.
+reproduces a run bit for bit, and a shorter run is a prefix of a longer one. The swarm methods'
+coefficients and QA draws have 32-bit resolution (see :func:`~armswarm.optim.base.uniform_block`).
 """
 
 from __future__ import annotations
@@ -130,6 +132,7 @@ class Solver:
                                     f"elite needs a row outside the elites and the best); got "
                                     f"n_elites={k} with pop_size={S}")
         self._restart_after = _int(restart_after, "restart_after", 1, none_ok=True)
+        self._restart_at = math.inf if self._restart_after is None else self._restart_after
         if not (isinstance(restart_tol, Real) and 0.0 <= restart_tol < 1.0):
             raise InvalidInputError(f"restart_tol must be a number in [0, 1) (a relative improvement); got "
                                     f"{restart_tol!r}")
@@ -151,9 +154,9 @@ class Solver:
         self._size, self._k = S, k
         self._box = box = BoxBounds(lo, hi, S, bounds_mode)
         self._engine = engine = engine_cls(p, box, S, velocity_clamp)
+        self._generation = self._generation_after if engine.elites_after else self._generation_before
         q = min(engine.n_special, S - 1 - k)
-        if q != engine.n_special:
-            engine.set_special(q)
+        engine.set_rows(k, q)
         self._q = q
         # a random permutation of the rows other than the current best gives the elite-replaced rows
         # (first k) and the QA rows (next q)
@@ -169,7 +172,12 @@ class Solver:
         self._block = min(_FIRST_BLOCK, self._block_max)
         self._b = self._block_len = 0
         self._perm = None
-        self._rows = np.empty(S, dtype=np.intp)
+        rows = self._rows = np.empty(S, dtype=np.intp)  # see _order; the views below stay valid
+        self._row_shift = 1 - S
+        self._rows_head, self._rows_moved = rows[:-1], rows[k:]
+        self._rows_injected = rows[:k + q] if k + q else None  # the k elites' rows, then the q special
+        self._f_rows = np.empty(S)  # costs in the order of rows: the k elites', then the evaluated
+        self._f_elites, self._f_moved = self._f_rows[:k], self._f_rows[k:]
         self._free = np.ones(S, dtype=bool)
 
         X = initial_population(rng, lo, hi, S, init, x0a)
@@ -238,24 +246,20 @@ class Solver:
     def step(self) -> None:
         """Run one iteration (a move, or an iterated-local-search restart); see the module docstring."""
         t = self._iteration + 1
-        ra = self._restart_after
-        if ra is not None and self._stall >= ra:
+        if self._stall >= self._restart_at:
             self._restart()
         else:
             b = self._b
             if b == self._block_len:
                 b = self._refill()
             self._b = b + 1
-            if self._engine.elites_after:
-                xc, fc = self._generation_after(b, t)
-            else:
-                xc, fc = self._generation_before(b, t)
+            fc = self._generation(b, t)
             fb = self._f_best
             if fc < fb:
                 # an improvement smaller than restart_tol * |f_best| counts as a stall
                 self._stall = 0 if fb - fc > self._restart_tol * abs(fb) else self._stall + 1
                 self._f_best = fc
-                self._x_best = xc.copy()
+                self._x_best = self._engine.best_point(self._X, self._f)
             else:
                 self._stall += 1
             self._restarted = False
@@ -263,9 +267,14 @@ class Solver:
         self._history.append(self._f_best)
 
     def _order(self, b: int, ib: int) -> np.ndarray:
-        """The rows other than ``ib`` in the random order of block generation ``b``, then ``ib``."""
-        p, rows = self._perm[b], self._rows
-        np.add(p, p >= ib, out=rows[:-1])
+        """The rows other than ``ib`` in the random order of block generation ``b``, then ``ib``.
+
+        Block permutation ``p`` of ``0..S-2`` maps to rows ``ib + 1 + p - S``: every row but ``ib``
+        once, written as numpy indices in ``-S+1..S-1`` (a negative index counts from the end), so
+        one addition does it.
+        """
+        np.add(self._perm[b], ib + self._row_shift, out=self._rows_head)
+        rows = self._rows
         rows[-1] = ib
         return rows
 
@@ -274,49 +283,46 @@ class Solver:
         # a full argsort is quicker than argpartition for small populations
         return (f.argsort() if self._sort_top else f.argpartition(self._kth_top))[:self._k]
 
-    def _generation_before(self, b: int, t: int) -> tuple[np.ndarray, float]:
+    def _generation_before(self, b: int, t: int) -> float:
         """Swarm generation: elites take random rows (not the best) that are then not moved/evaluated."""
         X, f, S, k, eng = self._X, self._f, self._size, self._k, self._engine
-        special = rows = top = None
+        top = None
         if self._select:
             if k:
                 top = self._top(f)
-                ib = top[0]
+                self._order(b, top[0])
             else:
-                ib = f.argmin()
-            rows = self._order(b, ib)
-            if self._q:
-                special = rows[k:k + self._q]
-        Xn = eng.propose(b, t, X, f, special)
+                self._order(b, f.argmin())
+        Xn = eng.propose(b, t, X, f, self._rows_injected, top)
         if k:
-            R, M = rows[:k], rows[k:]
-            Xn[R] = X.take(top, axis=0)
+            M = self._rows_moved
             Xe = Xn.take(M, axis=0)
             if self._repair_fn is not None:
                 Xe = self._repair(Xe)
                 Xn[M] = Xe
+            f.take(top, None, self._f_elites)
+            evaluate(self._fun, Xe, out=self._f_moved)
             fn = np.empty(S)
-            fn[M] = evaluate(self._fun, Xe)
-            fn[R] = f[top]
+            fn[self._rows] = self._f_rows
             self._n_evals += S - k
         else:
             if self._repair_fn is not None:
                 Xn = self._repair(Xn)
             fn = evaluate(self._fun, Xn)
             self._n_evals += S
-        self._X, self._f, xc, fc = eng.accept(X, f, Xn, fn)
-        return xc, fc
+        self._X, self._f, fc = eng.accept(X, f, Xn, fn)
+        return fc
 
-    def _generation_after(self, b: int, t: int) -> tuple[np.ndarray, float]:
+    def _generation_after(self, b: int, t: int) -> float:
         """DE generation: after selection, elites whose row a trial took go back in random other rows."""
         X, f, k, eng = self._X, self._f, self._k, self._engine
         top = self._top(f) if k else None
-        T = eng.propose(b, t, X, f, None)
+        T = eng.propose(b, t, X, f)
         if self._repair_fn is not None:
             T = self._repair(T)
         fT = evaluate(self._fun, T)
         self._n_evals += self._size
-        Xn, fn, xc, fc = eng.accept(X, f, T, fT)
+        Xn, fn, fc = eng.accept(X, f, T, fT)
         if k:
             lost = top[eng.taken[top]]
             if lost.size:
@@ -328,7 +334,7 @@ class Solver:
                 Xn[dest] = X.take(lost, axis=0)
                 fn[dest] = f[lost]
         self._X, self._f = Xn, fn
-        return xc, fc
+        return fc
 
     def _refill(self) -> int:
         n = self._block
