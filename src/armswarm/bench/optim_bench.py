@@ -46,20 +46,20 @@ def rosenbrock(X: np.ndarray) -> np.ndarray:
 
 
 def overhead(methods: Sequence[str] = METHODS, pop_size: int = 60, dim: int = DIM, n_iter: int = 1000,
-             repeats: int = 7, **options: Any) -> list[dict[str, Any]]:
+             repeats: int = 9, **options: Any) -> list[dict[str, Any]]:
     """Median optimiser overhead in microseconds per iteration, one row per method.
 
     ``options`` go to :class:`~armswarm.optim.Solver` (defaults: elites, restarts, clamp all on;
-    the occasional restart is included in the average). Each repeat builds a fresh solver, times
-    ``n_iter`` steps, and subtracts the time of ``n_iter`` objective calls on an array of the shape
-    the solver evaluates.
+    the occasional restart is included in the average). Each repeat builds a fresh solver per
+    method, times ``n_iter`` steps, and subtracts the time of ``n_iter`` objective calls on an
+    array of the shape the solver evaluates. The methods take turns within each repeat, so that a
+    slow spell of the machine falls on all of them alike.
     """
-    rows = []
     bounds = [(-5.0, 5.0)] * dim
     n_elites = options.get("n_elites", 5)
-    for method in methods:
-        per_iter = []
-        for rep in range(repeats):
+    per_iter: dict[str, list[float]] = {method: [] for method in methods}
+    for rep in range(repeats):
+        for method in methods:
             cost_rng = np.random.default_rng(1000 + rep)
 
             def fun(X: np.ndarray, _r: np.random.Generator = cost_rng) -> np.ndarray:
@@ -75,10 +75,9 @@ def overhead(methods: Sequence[str] = METHODS, pop_size: int = 60, dim: int = DI
             for _ in range(n_iter):
                 fun(Xe)
             t_fun = time.perf_counter() - t0
-            per_iter.append((t_total - t_fun) / n_iter * 1e6)
-        rows.append({"method": method, "S": pop_size, "N": dim, "us_per_iter": statistics.median(per_iter),
-                     "us_per_iter_min": min(per_iter)})
-    return rows
+            per_iter[method].append((t_total - t_fun) / n_iter * 1e6)
+    return [{"method": method, "S": pop_size, "N": dim, "us_per_iter": statistics.median(times),
+             "us_per_iter_min": min(times)} for method, times in per_iter.items()]
 
 
 class _Counted:

@@ -97,12 +97,13 @@ every pair, which for its 16 pairs is already quick.
 ## Optimisers
 
 Overhead per iteration with a near-free objective (S = 60, N = 7; the objective's own time is
-subtracted, restarts and the blocks of random numbers are included; median and minimum of 7 runs of
-1000 iterations). The target is 30 us or less. At these sizes a numpy call costs 0.25-0.5 us whatever
-its size, so the overhead is a count of calls: a qPSO generation makes about 50, 13 of them for the
-QA points (preallocated, contiguous operands of one shape, and a guard that needs no division and
-so no `np.errstate`). The swarm methods draw their coefficients with 32-bit resolution, two per
-64-bit output of the generator, which halves the cost of the random numbers.
+subtracted, restarts and the blocks of random numbers are included; median and minimum of 9 runs
+of 1000 iterations, the methods taking turns). The target is 30 us or less. At these sizes a numpy
+call costs 0.25-0.5 us whatever its size, so the overhead is a count of calls: a qPSO generation
+makes about 50, 16 of them for the QA step (preallocated, contiguous operands of one shape, and a
+guard that needs no division and so no `np.errstate`). The swarm methods draw their coefficients
+with 32-bit resolution, two per 64-bit output of the generator, which halves the cost of the
+random numbers.
 
 {optim_bench.markdown_table(optim_rows["overhead"])}
 

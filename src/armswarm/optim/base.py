@@ -62,7 +62,9 @@ def uniform_block(rng: np.random.Generator, shape: tuple[int, ...], scale: Any =
     bits = rng.bit_generator
     if isinstance(bits, _RAW64):
         words = bits.random_raw((n + 1) // 2).astype("<u8", copy=False).view("<u4")[:n].reshape(shape)
-        return np.multiply(words, np.multiply(scale, 2.0**-32))
+        u = words.astype(np.float64)  # exact; a cast and then a plain product beat one mixed-type product
+        u *= np.multiply(scale, 2.0**-32)
+        return u
     return np.multiply(rng.random(shape), scale)
 
 

@@ -137,8 +137,11 @@ class PSOEngine:
     def start(self, X: np.ndarray, f: np.ndarray, rng: np.random.Generator) -> None:
         """(Re)initialise velocities and bests from the population ``X`` with costs ``f``."""
         box = self.box
-        V = self.V
-        V[...] = 0.5 * (box.lo + box.width * rng.random(X.shape) - X)
+        V = self.V  # 0.5 (lo + width u - x), on full-size bounds: X has the population's shape
+        _multiply(box.W, rng.random(X.shape), V)
+        _add(V, box.LO, V)
+        _subtract(V, X, V)
+        _multiply(V, 0.5, V)
         self._clamp(V)
         self.P[...] = X
         self.fP = f.copy()
