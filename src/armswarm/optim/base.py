@@ -10,6 +10,7 @@ Nothing here knows about a particular method. Conventions used throughout :mod:`
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -47,6 +48,7 @@ def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
 
 #: numpy's bit generators whose raw outputs are full 64-bit words (MT19937's are 32-bit ones)
 _RAW64 = (np.random.PCG64, np.random.PCG64DXSM, np.random.Philox, np.random.SFC64)
+_BIG_ENDIAN = sys.byteorder == "big"
 
 
 def uniform_block(rng: np.random.Generator, shape: tuple[int, ...], scale: Any = 1.0) -> np.ndarray:
@@ -61,9 +63,11 @@ def uniform_block(rng: np.random.Generator, shape: tuple[int, ...], scale: Any =
     n = math.prod(shape)
     bits = rng.bit_generator
     if isinstance(bits, _RAW64):
-        words = bits.random_raw((n + 1) // 2).astype("<u8", copy=False).view("<u4")[:n].reshape(shape)
-        u = words.astype(np.float64)  # exact; a cast and then a plain product beat one mixed-type product
-        u *= np.multiply(scale, 2.0**-32)
+        words = bits.random_raw((n + 1) // 2)
+        if _BIG_ENDIAN:
+            words = words.astype("<u8")
+        u = words.view("<u4")[:n].reshape(shape).astype(np.float64)  # exact; then a plain product, which
+        u *= scale * 2.0**-32  # is quicker than one product of mixed types
         return u
     return np.multiply(rng.random(shape), scale)
 

@@ -125,10 +125,9 @@ class PSOEngine:
         self._w_end = np.full((size, n), self._w[1])  # w after w_iters, full-size: quicker than a scalar
         self._better = np.empty(size, dtype=bool)  # rows whose personal best improves, see accept
         self._better_rows = self._better[:, None]
-        self.set_rows(0, 0)
 
     def set_rows(self, k: int, q: int) -> None:
-        """``k`` elites and ``q`` special rows per generation (as the solver chose them)."""
+        """``k`` elites and ``q`` special rows per generation (the solver calls this before any move)."""
         self.n_elites, self.n_special = k, q
         # the points written into the injected rows (k elites, then q special points): one scatter
         self._inject = np.empty((k + q, self.n))

@@ -243,10 +243,11 @@ class QPSOEngine(PSOEngine):
         # for their costs [j3, j2] repeated along each row (2 q N); one addition of ig makes both
         off = self._off = np.empty((n_gen, 2 * q * (1 + n)), dtype=np.intp)
         rows = off[:, :2 * q].reshape(n_gen, 2, q)
-        rows[...] = qa_partner_offsets(uniform_block(rng, (n_gen, q, 2)), self.size).transpose(0, 2, 1)
+        u = uniform_block(rng, (n_gen, q * (2 + n)))  # per generation: partner draws, then fallback draws
+        rows[...] = qa_partner_offsets(u[:, :2 * q].reshape(n_gen, q, 2), self.size).transpose(0, 2, 1)
         rows += 1
         off[:, 2 * q:].reshape(n_gen, 2, q, n)[...] = rows[:, ::-1, :, None]
-        self._r = uniform_block(rng, (n_gen, q, n))
+        self._r = u[:, 2 * q:].reshape(n_gen, q, n)  # each generation's (q, N) block is contiguous
 
     def _check_safe(self) -> bool:
         """True when the QA arithmetic can neither overflow nor meet a non-finite cost.
