@@ -207,6 +207,7 @@ class BoxBounds:
 
     def _clip_moved(self, X: np.ndarray, V: np.ndarray, LO: np.ndarray | None = None,
                     HI: np.ndarray | None = None) -> np.ndarray:
+        """Clip ``X`` into ``[LO, HI]`` (default: the full-size bounds) as a new array; zero ``V`` where clipped."""
         Xc = np.maximum(X, self.LO if LO is None else LO)
         np.minimum(Xc, self.HI if HI is None else HI, out=Xc)
         np.putmask(V, np.not_equal(Xc, X), 0.0)  # quicker than copyto(where=) and than V *= (Xc == X)
