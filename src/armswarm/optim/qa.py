@@ -22,7 +22,7 @@ Choices made here:
 * ``R*`` is then kept in the box by the solver's ``bounds_mode`` like any other move.
 
 The solver's form is :class:`QAWorkspace`: preallocated buffers, and a guard that needs no division
-(``|num| < 2 width |den|``), so that ``np.errstate`` is only entered when costs are infinite or huge.
+(``|num| / 2 < width |den|``), so that ``np.errstate`` is only entered when costs are infinite or huge.
 """
 
 from __future__ import annotations
@@ -40,7 +40,8 @@ __all__ = ["QPSOCParams", "QPSOWParams", "qa_partner_indices", "qa_points", "QAW
 
 #: Smallest swarm the QA operator can run with (the global best plus two distinct others).
 MIN_POP = 3
-#: Bound on |QA intermediates| below which the solver skips ``np.errstate`` (4x below float max).
+#: Bound on the QA intermediates' size (``4 max(w, w²)`` times the cost spread, see
+#: ``QPSOEngine._check_safe``) below which the solver needs no ``np.errstate``; float max is 1.8e308.
 _NO_OVERFLOW = 1e300
 
 _add, _subtract, _multiply, _divide, _abs, _less = np.add, np.subtract, np.multiply, np.divide, np.abs, np.less
@@ -159,7 +160,7 @@ class QAWorkspace:
     allocated per call and every operand is contiguous and of one shape: numpy's broadcasting and
     strided loops cost as much as the arithmetic at these sizes.
 
-    The guard needs no division, ``|v² a - u² c| < 2 width |v a - u c|`` (``a = f2 - f1``,
+    The guard needs no division, ``|v² a - u² c| / 2 < width |v a - u c|`` (``a = f2 - f1``,
     ``c = f3 - f1``), so only accepted coordinates are divided: finite inputs of moderate size
     raise no floating-point warning. Callers with non-finite or huge costs wrap the call in
     ``np.errstate``.
@@ -170,17 +171,17 @@ class QAWorkspace:
         full = (2, q, n)
         self.R = np.empty(full)  # [R2, R3], then [u, v] = [R2 - r1, R3 - r1]
         self.F = np.empty(full)  # [f3, f2], then [c, a], [u c, v a], [u² c, v² a]
-        A, B = np.empty(full), np.empty(full)  # A: [2 den, num]; B: [2 width |den|, |num|]
+        A, B = np.empty(full), np.empty(full)  # A: [den, num / 2]; B: [width |den|, |num / 2|]
         step = np.empty((q, n)) if out is None else out
         self._bufs = (self.R, r1, f1, width, self.R[0], r1[0], self.F, self.F[0], self.F[1], A, A[0],
-                      A[1], B, B[0], B[1], np.empty((q, n), dtype=bool), step)
+                      A[1], B, B[0], B[1], np.full((q, n), 0.5), np.empty((q, n), dtype=bool), step)
 
     def points(self, r: np.ndarray) -> np.ndarray:
         """``R*`` for the loaded points into ``out``, with ``r`` ``(q, N)`` the fallback draws.
 
         The next call overwrites the result; :attr:`R` and :attr:`F` are overwritten too.
         """
-        D, r1, f1, width, u, g, E, E0, E1, A, A0, A1, B, B0, B1, ok, step = self._bufs
+        D, r1, f1, width, u, g, E, E0, E1, A, A0, A1, B, B0, B1, half, ok, step = self._bufs
         sub, mul = _subtract, _multiply  # positional outputs: each call is ~0.05 us quicker than out=
         sub(D, r1, D)  # [u, v]
         sub(E, f1, E)  # [c, a] = [f3 - f1, f2 - f1]
@@ -188,8 +189,8 @@ class QAWorkspace:
         sub(E1, E0, A0)  # den = v a - u c
         mul(E, D, E)  # [u² c, v² a]
         sub(E1, E0, A1)  # num = v² a - u² c
-        _add(A0, A0, A0)  # 2 den (an array operand is quicker than the scalar 2.0)
-        _abs(A, B)
+        mul(A1, half, A1)  # num / 2: halving cannot overflow, doubling den could (an array is quicker
+        _abs(A, B)  # than the scalar 0.5)
         mul(B0, width, B0)
         _less(B1, B0, ok)  # |num / (2 den)| < width; false where den = 0 or not finite
         mul(r, u, step)  # fallback r u
