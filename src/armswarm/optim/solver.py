@@ -131,8 +131,8 @@ class Solver:
             raise InvalidInputError(f"n_elites must be at most (pop_size - 1) // 2 = {(S - 1) // 2} (each "
                                     f"elite needs a row outside the elites and the best); got "
                                     f"n_elites={k} with pop_size={S}")
-        self._restart_after = _int(restart_after, "restart_after", 1, none_ok=True)
-        self._restart_at = math.inf if self._restart_after is None else self._restart_after
+        restart_after = _int(restart_after, "restart_after", 1, none_ok=True)
+        self._restart_at = math.inf if restart_after is None else restart_after  # a stall this long restarts
         if not (isinstance(restart_tol, Real) and 0.0 <= restart_tol < 1.0):
             raise InvalidInputError(f"restart_tol must be a number in [0, 1) (a relative improvement); got "
                                     f"{restart_tol!r}")
@@ -157,7 +157,6 @@ class Solver:
         self._generation = self._generation_after if engine.elites_after else self._generation_before
         q = min(engine.n_special, S - 1 - k)
         engine.set_rows(k, q)
-        self._q = q
         # a random permutation of the rows other than the current best gives the elite-replaced rows
         # (first k) and the QA rows (next q)
         self._select = bool(k or q)
