@@ -19,7 +19,7 @@ import numpy as np
 
 import armswarm as aw
 from armswarm.library import example_robot_data_dir
-from armswarm.viz import Recorder, plan_with_swarm_record, save_plan_html, trajectory_of
+from armswarm.viz import Recorder, save_plan_html, trajectory_of
 
 # A small spatial arm: yaw at the base, then three pitch joints; lengths in metres.
 TINY3D_URDF = """<?xml version="1.0"?>
@@ -83,14 +83,14 @@ def planar6(out: Path) -> Path:
     robot = aw.Robot.planar([12, 10, 8, 6, 4, 3], limits=np.radians(120), name="planar6")
     scene = aw.Scene((aw.Prism([(15, 5), (30, 5), (30, 20), (24, 20), (24, 11), (15, 11)], name="L-block"),
                       aw.Sphere(radius=4.0, center=(8.0, 20.0, 0.0), name="disc")), name="L-and-disc")
-    plan = plan_with_swarm_record(robot, (28, 26), scene, method="de", seed=1)
+    plan = aw.plan(robot, (28, 26), scene, method="de", seed=1)
     return save_plan_html(plan, out / "planar6.html")
 
 
 def tiny3d(out: Path) -> Path:
     """The 4-DOF arm above reaching over a wall; its URDF visuals are drawn."""
     robot = aw.Robot.from_urdf_string(TINY3D_URDF, tip="tip")
-    plan = plan_with_swarm_record(robot, (0.45, 0.05, 0.12), TINY3D_SCENE, method="pso-c", seed=0)
+    plan = aw.plan(robot, (0.45, 0.05, 0.12), TINY3D_SCENE, method="pso-c", seed=0)
     return save_plan_html(plan, out / "tiny3d.html")
 
 
@@ -131,8 +131,8 @@ def panda(out: Path) -> Path | None:
     shelf = aw.Scene.from_file(Path(__file__).parent / "scenes" / "shelf.toml")
     # The Panda's base mesh dips below z = 0, into the shelf scene's table top: leave the table out.
     scene = aw.Scene(tuple(ob for ob in shelf if ob.name != "table"), name="shelf")
-    plan = plan_with_swarm_record(robot, (0.55, 0.0, 0.25), scene, method="pso-c", seed=0,
-                                  start=[0.0, -0.6, 0.0, -2.2, 0.0, 1.6, 0.8])
+    plan = aw.plan(robot, (0.55, 0.0, 0.25), scene, method="pso-c", seed=0,
+                   start=[0.0, -0.6, 0.0, -2.2, 0.0, 1.6, 0.8])
     return save_plan_html(plan, out / "panda.html")
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import armswarm as aw
 from armswarm.scenarios import PAPER_GOAL
-from armswarm.viz import plan_with_swarm_record, save_plan_html
+from armswarm.viz import save_plan_html
 
 
 def write_pages(out: Path, method: str = "pso-c", seed: int = 0) -> list[Path]:
@@ -24,7 +24,7 @@ def write_pages(out: Path, method: str = "pso-c", seed: int = 0) -> list[Path]:
     robot = aw.load_robot("planar5")
     pages = []
     for n in (0, 1, 2):
-        plan = plan_with_swarm_record(robot, PAPER_GOAL, aw.paper_scene(n), method=method, seed=seed)
+        plan = aw.plan(robot, PAPER_GOAL, aw.paper_scene(n), method=method, seed=seed)
         page = save_plan_html(plan, out / f"paper-scene-{n}.html")
         print(f"{page}  ({page.stat().st_size / 1e6:.2f} MB)  {plan.status}, error {plan.error:.2e}, "
               f"{plan.iterations} iterations")

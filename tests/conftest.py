@@ -17,3 +17,18 @@ def planar5() -> aw.Robot:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(scope="session")
+def panda_lite() -> aw.Robot:
+    return aw.load_robot("panda-lite")
+
+
+@pytest.fixture
+def panda() -> aw.Robot:
+    """A freshly loaded Panda (example-robot-data, exact meshes); skipped without the 'robots' extra."""
+    from armswarm.library import example_robot_data_dir
+
+    if example_robot_data_dir() is None:
+        pytest.skip("needs the 'robots' extra (example-robot-data): pip install 'armswarm[robots]'")
+    return aw.load_robot("panda")

@@ -7,15 +7,7 @@ import pytest
 from geometry2d import arm_hits_polygons, arm_self_intersects, planar_chain_points
 
 import armswarm as aw
-from armswarm.path import (
-    Trajectory,
-    certify_path,
-    joint_limits_for_timing,
-    motion_bound,
-    plan_path,
-    segment_free,
-    sweep_radii,
-)
+from armswarm.path import MotionChecker, Trajectory, joint_limits_for_timing, motion_bound, plan_path
 from armswarm.scenarios import PAPER_OBSTACLE_1, PAPER_OBSTACLE_2
 
 LENGTHS = np.full(5, 10.0)
@@ -33,12 +25,12 @@ def free_2d(q: np.ndarray, lengths=LENGTHS, polygons=(PAPER_OBSTACLE_1, PAPER_OB
     return not arm_hits_polygons(points, polygons) and not arm_self_intersects(points)
 
 
-def test_sweep_radii_of_the_planar_arm_are_the_distal_lengths(planar5):
-    np.testing.assert_allclose(sweep_radii(planar5), [50, 40, 30, 20, 10])
+def test_motion_radii_of_the_planar_arm_are_the_distal_lengths(planar5):
+    np.testing.assert_allclose(planar5.motion_radii, [50, 40, 30, 20, 10])
 
 
 def test_the_motion_bound_really_bounds_how_far_any_point_moves(planar5, rng):
-    radii = sweep_radii(planar5)
+    radii = planar5.motion_radii
     for _ in range(300):
         a = rng.uniform(planar5.lower, planar5.upper)
         b = np.clip(a + rng.normal(scale=0.2, size=5), planar5.lower, planar5.upper)
@@ -102,15 +94,14 @@ def test_a_single_joint_move_is_the_closed_form_trapezoid():
 
 def test_the_fast_segment_check_misses_no_collision_the_certificate_finds(planar5, rng):
     scene = aw.paper_scene(2)
-    radii = sweep_radii(planar5)
-    resolution = 0.005 * planar5.reach
+    motion = MotionChecker(planar5.collision_world(scene), resolution=0.005 * planar5.reach)
     disagreements = 0
     for _ in range(60):
         a = rng.uniform(planar5.lower, planar5.upper)
         b = np.clip(a + rng.normal(scale=0.3, size=5), planar5.lower, planar5.upper)
         if planar5.in_collision(np.array([a, b]), scene).any():
             continue
-        fast = segment_free(planar5, scene, a, b, radii=radii, resolution=resolution)
+        fast = motion.segment_free(a, b)
         exact = all(free_2d(q) for q in dense(np.array([a, b]), 500))
         assert not (fast and not exact)  # conservative: never calls a colliding motion free
         disagreements += fast != exact
@@ -118,12 +109,12 @@ def test_the_fast_segment_check_misses_no_collision_the_certificate_finds(planar
 
 
 def test_certification_rejects_a_segment_that_dips_into_an_obstacle(planar5):
-    scene = aw.paper_scene(1)
+    motion = MotionChecker(planar5.collision_world(aw.paper_scene(1)))
     a = np.radians([-30.0, 0, 0, 0, 0])
     b = np.radians([75.0, 0, 0, 0, 0])  # sweeping up to 75 deg crosses obstacle 1
-    assert not certify_path(planar5, scene, np.array([a, b]))[0]
+    assert not motion.certify(np.array([a, b]))[0]
     c = np.radians([10.0, 0, 0, 0, 0])
-    assert certify_path(planar5, scene, np.array([a, c]))[0]
+    assert motion.certify(np.array([a, c]))[0]
 
 
 def _narrow_passage():
@@ -138,11 +129,11 @@ def _narrow_passage():
 def test_a_narrow_passage_defeats_the_straight_line_but_not_rrt_connect():
     robot, scene, start, goal = _narrow_passage()
     assert not robot.in_collision(np.array([start, goal]), scene).any()
-    radii = sweep_radii(robot)
-    assert not segment_free(robot, scene, start, goal, radii=radii, resolution=0.1)
-    result = plan_path(robot, scene, start, goal, np.random.default_rng(0))
+    assert not MotionChecker(robot.collision_world(scene), resolution=0.1).segment_free(start, goal)
+    motion = MotionChecker(robot.collision_world(scene))
+    result = plan_path(motion, start, goal, np.random.default_rng(0))
     assert result.method == "rrt-connect" and result.path is not None
-    assert certify_path(robot, scene, result.path)[0]
+    assert motion.certify(result.path)[0]
     assert result.length <= result.raw_length + 1e-12
     # The ball as a circumscribed 24-gon (it contains the circle: avoiding it is the stronger test).
     r = 3.5 / math.cos(math.pi / 24)
@@ -154,8 +145,9 @@ def test_a_narrow_passage_defeats_the_straight_line_but_not_rrt_connect():
 
 def test_rrt_connect_is_repeatable_with_a_seed():
     robot, scene, start, goal = _narrow_passage()
-    a = plan_path(robot, scene, start, goal, np.random.default_rng(5))
-    b = plan_path(robot, scene, start, goal, np.random.default_rng(5))
+    motion = MotionChecker(robot.collision_world(scene))
+    a = plan_path(motion, start, goal, np.random.default_rng(5))
+    b = plan_path(motion, start, goal, np.random.default_rng(5))
     np.testing.assert_array_equal(a.path, b.path)
 
 
@@ -189,18 +181,18 @@ def test_collision_margin_counts_near_contacts(planar5, rng):
 
 
 def test_when_rrt_finds_no_path_to_one_goal_configuration_it_tries_the_next(planar5, monkeypatch):
-    import armswarm.planner as planner_module
+    import armswarm.path.goals as goals_module
     from armswarm.path import PathResult
 
-    real, goals = planner_module.plan_path, []
+    real, goals = goals_module.plan_path, []
 
-    def first_attempt_fails(robot, scene, start, goal, rng, **kw):
+    def first_attempt_fails(motion, start, goal, rng, **kw):
         goals.append(np.array(goal))
         if len(goals) == 1:
             return PathResult(None, "none", 0.0, 0.0, 7, 0.0, "RRT-Connect found no collision-free path in 7 iterations")
-        return real(robot, scene, start, goal, rng, **kw)
+        return real(motion, start, goal, rng, **kw)
 
-    monkeypatch.setattr(planner_module, "plan_path", first_attempt_fails)
+    monkeypatch.setattr(goals_module, "plan_path", first_attempt_fails)
     start = np.radians([-67.1, 86.1, 85.7, 74.3, 51.4])  # behind obstacle 1: no straight segment
     p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=start, seed=0)
     assert p.success and p.path_info.method == "rrt-connect"
@@ -211,7 +203,7 @@ def test_when_rrt_finds_no_path_to_one_goal_configuration_it_tries_the_next(plan
 
 
 def test_segment_samples_come_in_bisection_order_and_the_batch_stops_at_a_collision(planar5, rng):
-    from armswarm.path import _bisection_order
+    from armswarm.path.motion import _bisection_order
 
     for n in (1, 2, 7, 64, 100):
         order = _bisection_order(n).astype(int)

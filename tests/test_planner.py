@@ -150,7 +150,7 @@ def test_the_singularity_band_keeps_every_evaluated_joint_out_of_it(planar5):
 
 def test_planar_detection_and_the_reach_scaled_default_tolerance(planar5):
     assert planar5.is_planar
-    assert aw.planner.default_tol(planar5) == pytest.approx(0.1)
+    assert aw.planner.default_tol(planar5.reach) == pytest.approx(0.1)
     spatial = aw.Robot.from_urdf_string("""<robot name="s"><link name="a"/>
       <joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
         <limit lower="-3" upper="3" effort="1" velocity="1"/></joint><link name="b"/>

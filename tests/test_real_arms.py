@@ -101,13 +101,13 @@ def test_panda_lite_has_the_real_pandas_kinematics(rng):
 def test_the_broad_phase_gives_the_answers_of_the_exhaustive_pair_loop(arm, geometry, rng):
     """Worlds with volumetric geometry use coal's AABB tree; it must agree with checking every pair."""
     from armswarm.collision import CollisionWorld
-    from armswarm.planner import search_robot
+    from armswarm.problem import search_robot
 
     robot = search_robot(arm, geometry)
     scene = aw.load_scene("shelf")
     world = robot.collision_world(scene)
     assert world.broadphase
-    exhaustive = CollisionWorld(robot.model, robot.collision_model, robot._self_pairs, scene)
+    exhaustive = CollisionWorld(robot, scene)
     exhaustive.broadphase = False  # the plain GeometryPool over every pair
     Q = np.ascontiguousarray(rng.uniform(arm.lower, arm.upper, size=(400 if geometry == "convex" else 150, arm.nq)))
     hit = world.collide(Q)
@@ -119,7 +119,7 @@ def test_the_broad_phase_gives_the_answers_of_the_exhaustive_pair_loop(arm, geom
     floating = aw.Scene([aw.Box((0.3, 0.3, 0.3), (0.5, 0.3, 0.4)), aw.Sphere(0.15, (0.2, -0.5, 0.6))])
     for margin in (0.005, 0.05):
         near = robot.collision_world(floating, self_collision=False, margin=margin)
-        every = CollisionWorld(robot.model, robot.collision_model, [], floating, margin=margin)
+        every = CollisionWorld(robot, floating, self_collision=False, margin=margin)
         every.broadphase = False
         hit = near.collide(Q)
         assert near.broadphase and hit.sum() >= 5 and (~hit).sum() >= 5

@@ -3,16 +3,19 @@
 from .errors import ArmswarmError, InvalidInputError, RobotModelError, SceneError, UnknownChoiceError
 from .library import bundled_robots, load_robot, robot_catalogue, robot_names, robot_path
 from .optim import OptimizeResult, minimize
-from .planner import Plan, plan
+from .planner import plan
+from .problem import Problem, build_problem
+from .result import Plan
 from .robot import Robot
 from .scenarios import load_scene, paper_scene
 from .scene import Box, Capsule, Mesh, Obstacle, Prism, Scene, Sphere
+from .settings import PlanSettings
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ArmswarmError", "InvalidInputError", "RobotModelError", "SceneError", "UnknownChoiceError",
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
-    "minimize", "OptimizeResult", "plan", "Plan",
+    "minimize", "OptimizeResult", "plan", "Plan", "PlanSettings", "Problem", "build_problem",
     "Box", "Capsule", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 import os
 import time
 from collections.abc import Sequence
@@ -39,13 +38,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import InvalidInputError, UnknownChoiceError
+from . import checks
+from .errors import InvalidInputError
 from .executor import Executor, Shared, task_seed
-from .optim.params import check_method
 from .planner import plan
-from .robot import Robot
+from .robot import Robot, as_robot
 from .scene import ObstacleLike, Scene, as_scene
-from .sweep import PENALTIES, finite_number
+from .settings import PlanSettings
 
 __all__ = ["BatchGoal", "BatchResult", "GoalsFileNotFoundError", "Solution", "completed_goals", "read_goals",
            "run_batch", "solution_columns"]
@@ -91,7 +90,7 @@ def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
             continue  # blank line
         if len(row) < len(header):
             raise InvalidInputError(f"{path} line {line}: {len(row)} values for {len(header)} columns")
-        xyz = tuple(finite_number(row[col[c]], f"{path} line {line}: {c} =") if c in col else 0.0
+        xyz = tuple(checks.number_text(row[col[c]], f"{path} line {line}: {c} =") if c in col else 0.0
                     for c in ("x", "y", "z"))
         goal_id = row[col["id"]].strip() if "id" in col else str(len(goals))
         if not goal_id or "\n" in goal_id or "\r" in goal_id:
@@ -106,10 +105,14 @@ def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
     return goals
 
 
+# The columns picked from Plan.row() around the goal configuration q0..q{nq-1}.
+_BEFORE_Q = ("success", "status", "error", "clearance", "swarm_error", "iterations", "evaluations", "time_s", "seed")
+_AFTER_Q = ("path_waypoints", "duration_s", "message")
+
+
 def solution_columns(nq: int) -> list[str]:
     """The solutions CSV header for a robot with ``nq`` joints."""
-    return ["id", "x", "y", "z", "success", "status", "error", "clearance", "swarm_error", "iterations",
-            "evaluations", "time_s", "seed", *(f"q{i}" for i in range(nq)), "path_waypoints", "duration_s", "message"]
+    return ["id", "x", "y", "z", *_BEFORE_Q, *(f"q{i}" for i in range(nq)), *_AFTER_Q]
 
 
 @dataclass(frozen=True)
@@ -118,12 +121,7 @@ class BatchProblem:
 
     robot: Robot
     scene: Scene
-    method: str
-    tol: float | None
-    penalty: str
-    path: bool
-    pop_size: int | None
-    max_iter: int | None
+    settings: PlanSettings
 
 
 @dataclass(frozen=True)
@@ -140,43 +138,30 @@ class BatchTask:
 
 @dataclass(frozen=True)
 class Solution:
-    """One solved (or honestly failed) goal: a row of the solutions CSV (module docstring)."""
+    """One solved (or honestly failed) goal: a row of the solutions CSV (module docstring).
+
+    ``values`` are the row's cells after the id and the position, in :func:`solution_columns` order.
+    """
 
     id: str
     position: tuple[float, float, float]
-    success: bool
-    status: str
-    error: float
-    clearance: float
-    swarm_error: float
-    iterations: int
-    evaluations: int
-    time_s: float
-    seed: int
-    q: tuple[float, ...]
-    path_waypoints: int | None
-    duration_s: float | None
-    message: str
+    values: tuple[Any, ...]
+
+    @property
+    def success(self) -> bool:
+        return bool(self.values[0])
 
     def cells(self) -> list[Any]:
         """The row's values in :func:`solution_columns` order (None for an empty cell)."""
-        return [self.id, *self.position, self.success, self.status, self.error, self.clearance, self.swarm_error,
-                self.iterations, self.evaluations, self.time_s, self.seed, *self.q, self.path_waypoints,
-                self.duration_s, self.message]
+        return [self.id, *self.position, *self.values]
 
 
 def solve_goal(task: BatchTask) -> Solution:
     """Solve one goal (module-level, so worker processes can import it)."""
     p = task.problem.value
-    options = {k: v for k, v in (("pop_size", p.pop_size), ("max_iter", p.max_iter)) if v is not None}
-    result = plan(p.robot, task.goal.position, p.scene, method=p.method, seed=task.seed, tol=p.tol,
-                  penalty=p.penalty, path=p.path, **options)
-    waypoints = None if result.path is None else int(len(result.path))
-    duration = None if result.trajectory is None else float(result.trajectory.duration)
-    return Solution(task.goal.id, task.goal.position, bool(result.success), result.status, float(result.error),
-                    float(result.clearance), float(result.swarm_error), int(result.iterations),
-                    int(result.evaluations), float(result.time_s), task.seed,
-                    tuple(float(v) for v in result.q), waypoints, duration, result.message)
+    row = plan(p.robot, task.goal.position, p.scene, seed=task.seed, settings=p.settings).row()
+    q = [row[f"q{i}"] for i in range(p.robot.nq)]
+    return Solution(task.goal.id, task.goal.position, (*(row[k] for k in _BEFORE_Q), *q, *(row[k] for k in _AFTER_Q)))
 
 
 def completed_goals(path: str | os.PathLike, columns: Sequence[str]) -> dict[str, bool]:
@@ -245,30 +230,18 @@ class BatchResult:
                 f"{self.backend} in {self.elapsed_s:.1f} s{rate}; written to {self.out}")
 
 
-def _check_optional_count(value: Any, what: str) -> int | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise InvalidInputError(f"{what} must be an integer >= 1, got {value!r}")
-    return value
-
-
 def run_batch(
     robot: Robot,
     goals: Sequence[BatchGoal],
     out: str | os.PathLike,
     *,
     scene: ObstacleLike = (),
-    method: str = "pso-c",
     seed: int = 0,
-    tol: float | None = None,
-    penalty: str = "paper",
-    path: bool = False,
-    pop_size: int | None = None,
-    max_iter: int | None = None,
     resume: bool = False,
     overwrite: bool = False,
     executor: Executor | None = None,
+    settings: PlanSettings | None = None,
+    **options: Any,
 ) -> BatchResult:
     """Solve every goal with ``plan()`` and stream one row per goal to ``out`` (module docstring).
 
@@ -276,9 +249,10 @@ def run_batch(
         robot, scene: the arm and its obstacles.
         goals: from :func:`read_goals`, or ``BatchGoal(id, (x, y, z))`` built by hand; unique ids.
         out: the solutions CSV.
-        method, tol, penalty, pop_size, max_iter: as for :func:`armswarm.plan`.
         seed: the batch seed (>= 0); goal ``id`` is solved with ``task_seed(seed, id)``.
-        path: also plan and certify the path from the start configuration (slower); default off.
+        settings, **options: how each goal is planned, as for :func:`armswarm.plan` (``method``, ``tol``,
+            ``penalty``, ``pop_size``, ``max_iter``, ...); ``path`` (plan and certify the path from the
+            start configuration, slower) defaults to False here.
         resume: keep the rows already in ``out`` and solve only the missing goals.
         overwrite: replace an existing ``out``. Without ``resume`` or ``overwrite`` an existing,
             non-empty ``out`` is an error, so a finished batch is never lost by accident.
@@ -289,15 +263,9 @@ def run_batch(
             written with other columns. KeyboardInterrupt propagates after the file is closed:
             every row written so far stays, ready for ``resume``.
     """
-    if not isinstance(robot, Robot):
-        raise InvalidInputError(f"robot must be an armswarm.Robot, got {type(robot).__name__}")
-    check_method(method)
-    if penalty not in PENALTIES:
-        raise UnknownChoiceError("penalty", penalty, PENALTIES)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InvalidInputError(f"seed must be an integer >= 0, got {seed!r}")
-    if tol is not None and not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
-        raise InvalidInputError(f"tol must be a finite number > 0, got {tol!r}")
+    robot = as_robot(robot)
+    seed = checks.count(seed, "seed", 0)
+    settings = PlanSettings.from_options(PlanSettings(path=False) if settings is None else settings, **options)
     if resume and overwrite:
         raise InvalidInputError("resume and overwrite exclude each other: resume keeps the rows in the output, "
                                 "overwrite discards them")
@@ -307,9 +275,7 @@ def run_batch(
     ids = [g.id for g in goals]
     if len(set(ids)) != len(ids):
         raise InvalidInputError("goal ids must be unique")
-    problem = Shared(BatchProblem(robot, as_scene(scene), method, None if tol is None else float(tol), penalty,
-                                  bool(path), _check_optional_count(pop_size, "pop_size"),
-                                  _check_optional_count(max_iter, "max_iter")))
+    problem = Shared(BatchProblem(robot, as_scene(scene), settings))
 
     out = Path(out)
     columns = solution_columns(robot.nq)

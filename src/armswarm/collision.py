@@ -1,8 +1,17 @@
-"""A robot's collision geometry together with one scene's obstacles, as one Pinocchio GeometryModel.
+"""A robot bound to one scene: the collision world that every collision question of a plan is asked of.
 
-:class:`CollisionWorld` is what :meth:`Robot.in_collision` and :meth:`Robot.clearance` run on. It is
-built once per (robot, scene) and cached by the robot. Collision pairs are every robot geometry
-against every obstacle, plus the robot's self-collision pairs (see :func:`self_collision_pairs`).
+:class:`CollisionWorld` holds the robot's collision geometries and the scene's obstacles as one
+Pinocchio ``GeometryModel`` with its collision pairs: every robot geometry against every obstacle,
+plus the robot's self-collision pairs (see :func:`self_collision_pairs`) when ``self_collision`` is
+on. It is built once per (robot, scene, self_collision, margin) and cached by the robot
+(:meth:`Robot.collision_world <armswarm.Robot.collision_world>`); the objective, the polish and the
+path code take it instead of the robot, the scene and the flags one by one.
+
+Its queries come in two kinds: checked and batched (``in_collision``, ``any_in_collision``,
+``clearance``, ``colliding_pairs``: joint coordinates of shape (S, nq) or (nq,), validated), and one
+unchecked single-configuration call for inner loops (``collides``: a finite (nq,) float array inside
+the limits, a few microseconds instead of ten). ``with_margin`` gives the same robot and scene with a
+security margin, for conservative motion checks.
 
 Batched collision checks run on a broad phase (coal's dynamic AABB tree, through Pinocchio's
 ``BroadPhaseManagerPool``) when every geometry's box has a volume: only pairs whose boxes overlap
@@ -16,6 +25,7 @@ paper's segment arm among them, check every pair on a ``GeometryPool``.
 from __future__ import annotations
 
 import os
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -112,31 +122,45 @@ def drop_touching_pairs(
     return kept, dropped
 
 
+class ArmModel(Protocol):
+    """What a collision world needs of its robot (:class:`armswarm.Robot` provides it)."""
+
+    model: pin.Model
+    collision_model: pin.GeometryModel
+    self_pair_indices: list[tuple[int, int]]
+
+    def as_batch(self, Q: Any, what: str = "Q") -> tuple[np.ndarray, bool]: ...
+
+    def to_pinocchio(self, Q: np.ndarray) -> np.ndarray: ...
+
+    def collision_world(self, obstacles: Any = None, *, self_collision: bool = True,
+                        margin: float = 0.0) -> CollisionWorld: ...
+
+
 class CollisionWorld:
-    """The robot's collision geometries plus a scene's obstacles, with batched queries.
+    """A robot's collision geometries plus a scene's obstacles, with batched and single queries.
 
     Args:
-        model: the robot's kinematic model.
-        robot_geometry: the robot's collision geometries (not modified).
-        self_pairs: (a, b) index pairs into ``robot_geometry`` to check for self-collision.
+        robot: the arm (its model, collision geometry and self-collision pairs are read, never modified).
         scene: the obstacles, fixed in the world frame.
-        threads: threads for batched collision checks (``computeCollisionsInParallel``).
+        self_collision: also check the robot's self-collision pairs.
         margin: report a link-obstacle pair as colliding when closer than this (length unit), and
             a link-link pair when closer than twice this (both links move); 0 = touching only.
+        threads: threads for batched collision checks (``computeCollisionsInParallel``); default
+            :func:`default_threads`.
     """
 
-    def __init__(
-        self,
-        model: pin.Model,
-        robot_geometry: pin.GeometryModel,
-        self_pairs: list[tuple[int, int]],
-        scene: Scene,
-        threads: int | None = None,
-        margin: float = 0.0,
-    ):
-        self.model = model
+    def __init__(self, robot: ArmModel, scene: Scene, *, self_collision: bool = True, margin: float = 0.0,
+                 threads: int | None = None):
+        if not (np.isfinite(margin) and margin >= 0):
+            raise InvalidInputError(f"margin must be a finite distance >= 0, got {margin!r}")
+        self.robot = robot
         self.scene = scene
+        self.self_collision = bool(self_collision)
+        self.margin = float(margin)
         self.threads = threads or default_threads()
+        model, robot_geometry = robot.model, robot.collision_model
+        self.model = model
         geometry = pin.GeometryModel()
         for obj in robot_geometry.geometryObjects:
             geometry.addGeometryObject(obj)
@@ -149,7 +173,7 @@ class CollisionWorld:
                     pin.GeometryObject(f"obstacle:{names[index]}:{k}", 0, 0, placement, shape)
                 )
                 self.obstacle_of_geom[gid] = index
-        for a, b in self_pairs:
+        for a, b in robot.self_pair_indices if self.self_collision else ():
             geometry.addCollisionPair(pin.CollisionPair(a, b))
         for a in range(self.n_robot_geoms):
             for gid in self.obstacle_of_geom:
@@ -158,14 +182,60 @@ class CollisionWorld:
         self.n_pairs = len(geometry.collisionPairs)
         self._data = model.createData()
         self._gdata = pin.GeometryData(geometry)
-        self.margin = float(margin)
         if self.margin > 0:
             for k, pair in enumerate(geometry.collisionPairs):
                 both_robot = pair.second < self.n_robot_geoms
                 self._gdata.collisionRequests[k].security_margin = self.margin * (2.0 if both_robot else 1.0)
         self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
         self.broadphase = _boxes_have_volume(geometry)
+        self._convert = robot.to_pinocchio if model.nq != model.nv else None  # continuous joints: (cos, sin)
 
+    def __repr__(self) -> str:
+        return (f"CollisionWorld({self.scene.name or f'{len(self.scene)} obstacles'!r}, pairs={self.n_pairs}, "
+                f"self_collision={self.self_collision}, margin={self.margin:g})")
+
+    def with_margin(self, margin: float) -> CollisionWorld:
+        """The same robot and scene with another security ``margin`` (the robot's cached world)."""
+        return self.robot.collision_world(self.scene, self_collision=self.self_collision, margin=margin)
+
+    # ----------------------------------------------------------------- checked, batched
+    def in_collision(self, Q: Any) -> np.ndarray | bool:
+        """True where a link touches an obstacle or (with self-collision) a non-adjacent link:
+        (S, nq) -> (S,) bool; (nq,) -> bool. With a margin, closer than the margin counts."""
+        arr, single = self.robot.as_batch(Q)
+        hit = self.collide(self.robot.to_pinocchio(arr))
+        return bool(hit[0]) if single else hit
+
+    def any_in_collision(self, Q: Any) -> bool:
+        """``in_collision(Q).any()``, stopping at the first colliding configuration (in order)."""
+        arr, _ = self.robot.as_batch(Q)
+        return self.collide_any(self.robot.to_pinocchio(arr))
+
+    def clearance(self, Q: Any) -> np.ndarray | float:
+        """Minimum signed distance over the world's pairs (negative = penetration): (S, nq) -> (S,);
+        (nq,) -> float. ``inf`` when there is nothing to collide with."""
+        arr, single = self.robot.as_batch(Q)
+        dist = self.distance(self.robot.to_pinocchio(arr))
+        return float(dist[0]) if single else dist
+
+    def colliding_pairs(self, q: Any) -> list[tuple[str, str]]:
+        """Names of the (link, obstacle-or-link) pairs in contact at one configuration."""
+        arr, _ = self.robot.as_batch(q, "q")
+        q_pin = self.robot.to_pinocchio(arr)[0]
+        pin.computeCollisions(self.model, self._data, self.geometry, self._gdata, q_pin, False)
+        out = []
+        for k, pair in enumerate(self.geometry.collisionPairs):
+            if self._gdata.collisionResults[k].isCollision():
+                out.append((self.geometry.geometryObjects[pair.first].name,
+                            self.geometry.geometryObjects[pair.second].name))
+        return out
+
+    # ----------------------------------------------------------------- unchecked, one configuration
+    def collides(self, q: np.ndarray) -> bool:
+        """One configuration, unchecked: ``q`` must be a finite (nq,) float array inside the limits."""
+        return self.collide_one(q if self._convert is None else self._convert(q[None, :])[0])
+
+    # ----------------------------------------------------------------- Pinocchio configurations
     def _get_pool(self) -> pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager:
         if self._pool is None:
             if self.broadphase:
@@ -221,14 +291,4 @@ class CollisionWorld:
         for s, q in enumerate(q_pin):
             k = pin.computeDistances(model, data, geometry, gdata, q)
             out[s] = results[k].min_distance
-        return out
-
-    def colliding_pairs(self, q_pin: np.ndarray) -> list[tuple[str, str]]:
-        """Names of the geometry pairs in collision at one Pinocchio configuration (for messages)."""
-        pin.computeCollisions(self.model, self._data, self.geometry, self._gdata, q_pin, False)
-        out = []
-        for k, pair in enumerate(self.geometry.collisionPairs):
-            if self._gdata.collisionResults[k].isCollision():
-                out.append((self.geometry.geometryObjects[pair.first].name,
-                            self.geometry.geometryObjects[pair.second].name))
         return out

@@ -53,6 +53,7 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
+from . import checks
 from .errors import ArmswarmError, InvalidInputError
 
 __all__ = ["BACKENDS", "Executor", "ExecutorError", "SchedulerUnreachableError", "Shared", "default_workers",
@@ -242,12 +243,7 @@ def _process_context() -> multiprocessing.context.BaseContext:
 
 
 def _check_workers(workers: Any) -> int | None:
-    if workers is None:
-        return None
-    if isinstance(workers, (bool, np.bool_)) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise InvalidInputError(f"workers must be an integer >= 1 (or None: all {default_workers()} cores), "
-                                f"got {workers!r}")
-    return int(workers)
+    return checks.count(workers, "workers", none_ok=True)  # None: every core
 
 
 class Executor:
@@ -290,13 +286,9 @@ class Executor:
             raise InvalidInputError(f"workers={workers} cannot be combined with the scheduler address {scheduler!r}: "
                                     "that cluster has its own workers (workers applies to local processes and "
                                     "to scheduler='local')")
-        if not isinstance(retries, (int, np.integer)) or isinstance(retries, bool) or retries < 0:
-            raise InvalidInputError(f"retries must be an integer >= 0, got {retries!r}")
-        if not (isinstance(connect_timeout_s, (int, float)) and connect_timeout_s > 0):
-            raise InvalidInputError(f"connect_timeout_s must be a number of seconds > 0, got {connect_timeout_s!r}")
-        if isinstance(chunk_size, (bool, np.bool_)) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
-            raise InvalidInputError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
-        self.chunk_size = int(chunk_size)
+        retries = checks.count(retries, "retries", 0)
+        connect_timeout_s = checks.positive(connect_timeout_s, "connect_timeout_s", "number of seconds")
+        self.chunk_size = checks.count(chunk_size, "chunk_size")
         self.scheduler = scheduler
         self.workers = workers if workers is not None else (default_workers() if scheduler in (None, "local") else None)
         self.progress = sys.stderr.isatty() if progress is None else bool(progress)

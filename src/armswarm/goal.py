@@ -1,8 +1,9 @@
 """Goals for the tip: a position, or a full pose (position + orientation) with its own tolerance.
 
 Accepted forms: a 2-vector (x, y; z = 0, for planar arms), a 3-vector (x, y, z), a 4x4 homogeneous
-matrix, or a ``pin.SE3``, all in the world frame and the robot's length unit. Orientation error is
-the angle of the rotation between the tip's orientation and the goal's, |log(R*^T R)| (rad).
+matrix, or a ``pin.SE3``, all in the world frame and the robot's length unit. A :class:`Goal` is plain
+data: it measures tip poses handed to it (it never calls the robot). Orientation error is the angle
+of the rotation between the tip's orientation and the goal's (:func:`rotation_angle`, rad).
 """
 
 from __future__ import annotations
@@ -14,17 +15,31 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from . import checks
 from .errors import InvalidInputError
-from .robot import Robot
 
 # Default tolerances: position reach / 500 (0.1 for the paper's arm), orientation 0.01 rad (0.57 deg).
 TOL_PER_REACH = 1.0 / 500.0
 DEFAULT_ROT_TOL = 0.01
 
 
-def default_tol(robot: Robot) -> float:
-    """The default position tolerance: reach / 500 (0.1 for the paper's arm, 2.2 mm for a 1.1 m Panda)."""
-    return TOL_PER_REACH * robot.reach
+def default_tol(reach: float) -> float:
+    """The default position tolerance for an arm of this reach: reach / 500 (0.1 for the paper's arm,
+    2.2 mm for a 1.1 m Panda)."""
+    return TOL_PER_REACH * float(reach)
+
+
+def rotation_angle(R_goal: np.ndarray, R: np.ndarray) -> np.ndarray | float:
+    """Angle (rad, in [0, pi]) of the rotation ``R_goal^T R``: the norm of its SO(3) log.
+
+    ``R`` is one (3, 3) rotation (returns a float) or a batch (S, 3, 3) (returns (S,)). Computed as
+    ``atan2(|sin|, cos)`` from the skew and symmetric parts, accurate near 0 and near pi alike.
+    """
+    M = np.einsum("ji,...jk->...ik", R_goal, R)
+    cos = 0.5 * (M[..., 0, 0] + M[..., 1, 1] + M[..., 2, 2] - 1.0)
+    sx, sy, sz = M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]
+    angle = np.arctan2(0.5 * np.sqrt(sx * sx + sy * sy + sz * sz), cos)
+    return float(angle) if np.ndim(angle) == 0 else angle
 
 
 @dataclass(frozen=True)
@@ -49,8 +64,9 @@ class Goal:
         return self.rotation is not None
 
     @classmethod
-    def parse(cls, robot: Robot, goal: Any, tol: float | None = None, rot_tol: float | None = None) -> Goal:
-        """Read any accepted goal form (module docstring) and fill in the default tolerances."""
+    def parse(cls, goal: Any, *, reach: float, tol: float | None = None, rot_tol: float | None = None) -> Goal:
+        """Read any accepted goal form (module docstring) for an arm of this ``reach``, filling in the
+        default tolerances (``reach / 500``, 0.01 rad) and the rotation weight (``reach / (2 pi)``)."""
         rotation = None
         if isinstance(goal, pin.SE3):
             # C order, as for a matrix input: the same goal must give bit-identical sums downstream
@@ -72,53 +88,46 @@ class Goal:
         if rotation is not None and (not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6)
                                      or np.linalg.det(rotation) <= 0):
             raise InvalidInputError(f"goal orientation is not a rotation matrix: {rotation.tolist()}")
-        tol = default_tol(robot) if tol is None else tol
-        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
-            raise InvalidInputError(f"tol must be a finite number > 0, got {tol!r}")
-        rot_tol = DEFAULT_ROT_TOL if rot_tol is None else rot_tol
-        if not (isinstance(rot_tol, (int, float)) and math.isfinite(rot_tol) and rot_tol > 0):
-            raise InvalidInputError(f"rot_tol must be a finite angle > 0 (rad), got {rot_tol!r}")
-        return cls(position, rotation, float(tol), float(rot_tol), robot.reach / (2 * math.pi))
+        tol = default_tol(reach) if tol is None else checks.positive(tol, "tol")
+        rot_tol = DEFAULT_ROT_TOL if rot_tol is None else checks.positive(rot_tol, "rot_tol", "angle (rad)")
+        return cls(position, rotation, tol, rot_tol, reach / (2 * math.pi))
 
     @property
     def swarm_target(self) -> float:
         """Cost at which the swarm may stop: both errors at their tolerances, weighted."""
         return self.tol + (self.rotation_weight * self.rot_tol if self.is_pose else 0.0)
 
-    def errors(self, robot: Robot, q: np.ndarray) -> tuple[float, float]:
-        """(position error, orientation error in rad; 0 for a position goal) of one configuration."""
-        pose = robot.fk_pose(q)
+    # ----------------------------------------------------------------- errors of tip poses
+    def errors(self, pose: np.ndarray) -> tuple[float, float]:
+        """(position error, orientation error in rad; 0 for a position goal) of one tip pose (4, 4)."""
         position = float(np.linalg.norm(pose[:3, 3] - self.position))
-        if not self.is_pose:
-            return position, 0.0
-        return position, float(np.linalg.norm(pin.log3(self.rotation.T @ pose[:3, :3])))
+        return position, rotation_angle(self.rotation, pose[:3, :3]) if self.is_pose else 0.0
+
+    def position_errors(self, positions: np.ndarray) -> np.ndarray:
+        """(S,) distances of tip positions (S, 3) to the goal position."""
+        d = positions - self.position
+        return np.sqrt(np.einsum("ij,ij->i", d, d))  # 10x cheaper than np.linalg.norm at S = 60
 
     def met(self, position_error: float, rotation_error: float) -> bool:
         return position_error <= self.tol and rotation_error <= self.rot_tol
 
-    def residual(self, robot: Robot, q: np.ndarray) -> np.ndarray:
-        """World-frame residual: (3,) position, or (6,) position then weighted rotation (log3 of R* R^T)."""
-        pose = robot.fk_pose(q)
-        return self.residual_at(pose[:3, :3], pose[:3, 3])
+    def cost(self, position_error: Any, rotation_error: Any) -> Any:
+        """The goal cost: position error plus the weighted orientation error (floats or arrays)."""
+        return position_error + self.rotation_weight * rotation_error if self.is_pose else position_error
 
+    # ----------------------------------------------------------------- for local solvers
     def residual_at(self, rotation: np.ndarray, position: np.ndarray) -> np.ndarray:
-        """:meth:`residual` of a tip at ``position`` (3,) with orientation ``rotation`` (3, 3)."""
+        """World-frame residual of a tip at ``position`` (3,) with orientation ``rotation`` (3, 3):
+        (3,) position, or (6,) position then weighted rotation (the log of R* R^T)."""
         dp = self.position - position
         if not self.is_pose:
             return dp
         omega = pin.log3(self.rotation @ rotation.T)  # rotation that takes R to R*, world frame
         return np.concatenate([dp, self.rotation_weight * omega])
 
-    def jacobian(self, robot: Robot, q: np.ndarray) -> np.ndarray:
-        """Rows of the tip Jacobian matching :meth:`residual` (world-aligned, rotation rows weighted)."""
-        return self.jacobian_rows(robot.tip_jacobian(q))
-
     def jacobian_rows(self, tip_jacobian: np.ndarray) -> np.ndarray:
-        """The rows of a (6, nq) world-aligned tip Jacobian that match :meth:`residual`."""
+        """The rows of a (6, nq) world-aligned tip Jacobian that match :meth:`residual_at`."""
         J = tip_jacobian
         if not self.is_pose:
             return J[:3]
         return np.vstack([J[:3], self.rotation_weight * J[3:]])
-
-    def cost(self, position_error: float, rotation_error: float) -> float:
-        return position_error + self.rotation_weight * rotation_error

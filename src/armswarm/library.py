@@ -1,11 +1,13 @@
 """Named robots: URDFs bundled in ``robots/`` and arms from the optional ``example-robot-data`` package.
 
-``load_robot(name)`` accepts every name in :func:`robot_names`; :func:`robot_catalogue` says for
-each whether it can be loaded here and, when not, why (``pip install armswarm[robots]``).
+``load_robot(name_or_path)`` accepts every name in :func:`robot_names` and any ``.urdf`` file, the
+one resolution the API and every CLI command share; :func:`robot_catalogue` says for each name
+whether it can be loaded here and, when not, why (``pip install armswarm[robots]``).
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -87,12 +89,22 @@ def robot_path(name: str) -> Path:
     return share / "robots" / entry.urdf
 
 
-def load_robot(name: str, **kwargs) -> Robot:
-    """Load a named robot, e.g. ``load_robot("planar5")`` (the seed paper's arm) or ``load_robot("panda")``.
+def load_robot(name: str | os.PathLike, **kwargs) -> Robot:
+    """Load a named robot, e.g. ``load_robot("planar5")`` (the seed paper's arm) or ``load_robot("panda")``,
+    or a URDF file: ``load_robot("arm.urdf", tip=..., package_dirs=[...])``.
 
-    Keyword arguments (``tip``, ``locked_joints``, ...) override the catalogue's choices.
+    Keyword arguments (``tip``, ``package_dirs``, ``srdf``, ``locked_joints``) override the
+    catalogue's choices; a None value is left out (the catalogue's, or the default, stays).
+
+    Raises:
+        UnknownChoiceError: neither a known name nor a path ending in ``.urdf`` (the names are listed).
+        RobotFileNotFoundError: a ``.urdf`` path that does not exist.
     """
-    entry = _entry(name)
+    kwargs = {k: v for k, v in kwargs.items() if v is not None}
+    key = os.fspath(name)
+    if key not in CATALOGUE and Path(key).suffix.lower() == ".urdf":
+        return Robot.from_urdf(key, **kwargs)
+    entry = _entry(key)
     path = robot_path(name)
     options = {"tip": entry.tip, "locked_joints": entry.locked or None}
     if entry.external:
@@ -100,6 +112,8 @@ def load_robot(name: str, **kwargs) -> Robot:
         options["package_dirs"] = [share.parent]
         if entry.srdf and (share / "robots" / entry.srdf).is_file():
             options["srdf"] = share / "robots" / entry.srdf
+    if kwargs.get("package_dirs"):
+        kwargs["package_dirs"] = [*options.get("package_dirs", []), *kwargs["package_dirs"]]
     options.update(kwargs)
     return Robot.from_urdf(path, **options)
 
@@ -123,5 +137,5 @@ def robot_catalogue() -> list[dict[str, str | bool]]:
 
 def _entry(name: str) -> RobotEntry:
     if name not in CATALOGUE:
-        raise UnknownChoiceError("robot", name, robot_names())
+        raise UnknownChoiceError("robot", name, [*robot_names(), "<file>.urdf"])
     return CATALOGUE[name]

@@ -8,7 +8,6 @@ every batched query also accepts one configuration of shape (nq,). Positions are
 
 from __future__ import annotations
 
-import copy
 import functools
 import math
 import os
@@ -30,14 +29,11 @@ from .errors import (
     RobotModelError,
     UnknownChoiceError,
 )
+from .kinematics import KinematicChain, chain_to, forward, is_prismatic
 from .scene import ObstacleLike, Scene, as_scene
 
 _MAX_CACHED_WORLDS = 8
 _HUGE_LIMIT = 1e10  # URDF parsers write +-DBL_MAX for "no limit"
-
-
-def _is_prismatic(joint: pin.JointModel) -> bool:
-    return joint.shortname().startswith("JointModelP")
 
 
 def _parse_urdf_xml(text: str, source: str) -> ET.Element:
@@ -64,7 +60,11 @@ class Robot:
         nq: number of joint coordinates (one per movable joint).
         lower, upper: joint limits, shape (nq,); continuous joints get [-pi, pi].
         joint_names: the movable joints, in coordinate order.
-        self_collision_pairs: names of the link geometry pairs checked for self-collision.
+        velocity_limits: (nq,) the URDF's velocity limits (NaN where it gives none).
+        chain: the tip's :class:`~armswarm.kinematics.KinematicChain`; ``base_position`` (3,) and
+            ``reach`` come from it.
+        self_collision_pairs: names of the link geometry pairs checked for self-collision
+            (``self_pair_indices``: the same as indices into ``collision_model``).
         dropped_self_pairs: pairs left out because they touch in the neutral configuration
             (only when no SRDF was given).
     """
@@ -107,22 +107,33 @@ class Robot:
             model, geometry = self._lock(model, geometry, locked_joints, source)
         if model.nv == 0:
             raise RobotModelError(f"{source} has no movable joint: nothing to plan for")
+        if srdf is not None and not Path(srdf).is_file():
+            raise RobotFileNotFoundError(f"SRDF file not found: {srdf}")
+        self._bind(model, geometry, tip, srdf=None if srdf is None else str(srdf))
+
+    def _bind(self, model: pin.Model, geometry: pin.GeometryModel, tip: str | None, *, srdf: str | None = None,
+              self_pairs: list[tuple[int, int]] | None = None) -> None:
+        """Set everything derived from the model and the collision geometry, with empty caches.
+
+        ``self_pairs`` (indices into ``geometry``) are taken as given; otherwise they are the
+        non-adjacent pairs minus the SRDF's disabled ones (without an SRDF: minus those touching
+        in the reference configuration, listed in ``dropped_self_pairs``).
+        """
         self.model: pin.Model = model
         self.collision_model: pin.GeometryModel = geometry
         self._data = model.createData()
-        self._read_joints(source)
+        self._read_joints(self.source)
         self.tip, self.tip_frame_id = self._pick_tip(tip)
-        self._read_reach()
-        if srdf is not None and not Path(srdf).is_file():
-            raise RobotFileNotFoundError(f"SRDF file not found: {srdf}")
-        pairs, dropped = self_collision_pairs(model, geometry, self.reference_pin, None if srdf is None else str(srdf))
-        self._self_pairs = pairs
+        self.chain = KinematicChain(model, self.tip_frame_id, self.lower, self.upper, self.neutral_pin)
+        self.base_position, self.reach = self.chain.base_position, self.chain.reach
+        if self_pairs is None:
+            self_pairs, self.dropped_self_pairs = self_collision_pairs(model, geometry, self.reference_pin, srdf)
+        else:
+            self.dropped_self_pairs = []
+        self.self_pair_indices = list(self_pairs)
         names = [g.name for g in geometry.geometryObjects]
-        self.self_collision_pairs = [(names[a], names[b]) for a, b in pairs]
-        self.dropped_self_pairs = dropped
+        self.self_collision_pairs = [(names[a], names[b]) for a, b in self_pairs]
         self._worlds: OrderedDict[tuple[Scene, bool, float], CollisionWorld] = OrderedDict()
-        self._last_world: tuple[Scene, tuple[bool, float], CollisionWorld] | None = None
-        self._point_queries: dict[int, PointQuery] = {}  # by id of their collision world
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -177,17 +188,29 @@ class Robot:
 
     @functools.cached_property
     def has_meshes(self) -> bool:
-        """True when some collision geometry is a triangle mesh (slow; see :meth:`with_convex_hulls`)."""
+        """True when some collision geometry is a triangle mesh (slow; see :attr:`convex_hulls`)."""
         return any(isinstance(o.geometry, coal.BVHModelBase) for o in self.collision_model.geometryObjects)
 
-    def with_convex_hulls(self) -> Robot:
-        """A copy whose mesh collision geometries are replaced by their convex hulls (coal + qhull).
+    @functools.cached_property
+    def motion_radii(self) -> np.ndarray:
+        """(nq,) how far a unit motion of each joint can move any point of the arm
+        (:meth:`KinematicChain.motion_radii <armswarm.kinematics.KinematicChain.motion_radii>`); read-only."""
+        radii = self.chain.motion_radii(self.collision_model)
+        radii.flags.writeable = False
+        return radii
+
+    @functools.cached_property
+    def convex_hulls(self) -> Robot:
+        """This robot with each mesh collision geometry replaced by its convex hull (coal + qhull); built once.
 
         A hull contains its mesh, so a configuration or motion that is free with hulls is free
         with the meshes: the planner searches with hulls (several times faster) and verifies the
         answer on the exact meshes. It checks the same self-collision pairs; a link whose hull
-        would touch another in the reference configuration keeps its exact mesh.
+        would touch another in the reference configuration keeps its exact mesh (listed in
+        ``exact_mesh_links``). A robot without meshes is its own hull robot.
         """
+        if not self.has_meshes:
+            return self
         exact = list(self.collision_model.geometryObjects)
         keep_mesh: set[int] = set()
         while True:
@@ -198,29 +221,26 @@ class Robot:
                     shape.buildConvexHull(True, "Qt")  # qhull; triangles give the support search its neighbours
                     obj = pin.GeometryObject(obj.name, obj.parentJoint, obj.parentFrame, obj.placement, shape.convex)
                 hulls.addGeometryObject(obj)
-            kept, _ = drop_touching_pairs(self.model, hulls, self._self_pairs, self.reference_pin)
-            touching = {i for pair in set(self._self_pairs) - set(kept) for i in pair} - keep_mesh
+            kept, _ = drop_touching_pairs(self.model, hulls, self.self_pair_indices, self.reference_pin)
+            touching = {i for pair in set(self.self_pair_indices) - set(kept) for i in pair} - keep_mesh
             if not touching:
                 break
             keep_mesh |= touching
-        out = copy.copy(self)
-        out.collision_model = hulls
-        out.exact_mesh_links = sorted(exact[i].name for i in keep_mesh)
-        out._data = self.model.createData()
-        out._worlds, out._last_world, out._point_queries = OrderedDict(), None, {}
-        out.__dict__.pop("has_meshes", None)  # cached for the exact geometry
-        out.__dict__.pop("_hull_robot", None)
+        out = object.__new__(Robot)
+        out.name, out.urdf_text, out.source = self.name, self.urdf_text, self.source
+        out.urdf_path, out.package_dirs = self.urdf_path, self.package_dirs
         out._init_args = {**self._init_args, "convex_hulls": True}
+        out._bind(self.model, hulls, self.tip, self_pairs=self.self_pair_indices)
+        out.dropped_self_pairs = self.dropped_self_pairs
+        out.exact_mesh_links = sorted(exact[i].name for i in keep_mesh)
         return out
+
+    def with_convex_hulls(self) -> Robot:
+        """:attr:`convex_hulls` (kept for callers of the method form)."""
+        return self.convex_hulls
 
     def __reduce__(self):  # pin.Model is rebuilt from the URDF text, so robots cross process boundaries
         return (_rebuild_robot, (self.urdf_text, self._init_args))
-
-    def __copy__(self) -> Robot:
-        """A shallow copy sharing the Pinocchio model (``__reduce__`` would rebuild it from the URDF)."""
-        out = object.__new__(Robot)
-        out.__dict__.update(self.__dict__)
-        return out
 
     @staticmethod
     def _lock(model: pin.Model, geometry: pin.GeometryModel, locked: Mapping[str, float], source: str):
@@ -255,7 +275,7 @@ class Robot:
             else:
                 lo, hi = float(model.lowerPositionLimit[joint.idx_q]), float(model.upperPositionLimit[joint.idx_q])
                 if abs(lo) >= _HUGE_LIMIT or abs(hi) >= _HUGE_LIMIT:
-                    if _is_prismatic(joint):
+                    if is_prismatic(joint):
                         raise RobotModelError(f"{source}: prismatic joint {model.names[jid]!r} has no finite limits")
                     lo, hi = max(lo, -math.pi), min(hi, math.pi)
                 if not lo < hi:
@@ -283,38 +303,10 @@ class Robot:
             if not model.existFrame(tip):
                 raise FrameNotFoundError(tip, [model.frames[i].name for i in bodies])
             return tip, self._frame_id(tip)
-
-        def depth(joint: int) -> int:
-            d = 0
-            while joint:
-                joint, d = model.parents[joint], d + 1
-            return d
-
         # The last link of the chain: deepest parent joint; among those, the last one the URDF lists.
-        best = max(bodies, key=lambda i: (depth(model.frames[i].parentJoint), i))
+        depth = {j: len(chain_to(model, j)) for j in range(model.njoints)}
+        best = max(bodies, key=lambda i: (depth[model.frames[i].parentJoint], i))
         return model.frames[best].name, best
-
-    def _read_reach(self) -> None:
-        model = self.model
-        chain = []
-        joint = model.frames[self.tip_frame_id].parentJoint
-        while joint:
-            chain.append(joint)
-            joint = model.parents[joint]
-        chain.reverse()
-        data = model.createData()
-        pin.framesForwardKinematics(model, data, self.neutral_pin)
-        # The first joint's origin does not move; every later link adds at most its length.
-        self.base_position = np.array(data.oMi[chain[0]].translation) if chain else np.zeros(3)
-        reach = float(np.linalg.norm(model.frames[self.tip_frame_id].placement.translation))
-        for jid in chain[1:]:
-            reach += float(np.linalg.norm(model.jointPlacements[jid].translation))
-        for jid in chain:
-            joint = model.joints[jid]
-            if _is_prismatic(joint):
-                q = joint.idx_v
-                reach += max(abs(self.lower[q]), abs(self.upper[q]))
-        self.reach = reach
 
     # ----------------------------------------------------------------- configuration helpers
     def __repr__(self) -> str:
@@ -362,39 +354,23 @@ class Robot:
     # ----------------------------------------------------------------- kinematics
     def fk_pose(self, Q: Any, frame: str | None = None) -> np.ndarray:
         """Placements of the tip (or ``frame``) as homogeneous matrices: (S, nq) -> (S, 4, 4); (nq,) -> (4, 4)."""
-        arr, single = self.as_batch(Q)
-        fid = self.tip_frame_id if frame is None else self._frame_id(frame)
-        model, data = self.model, self._data
-        out = np.empty((len(arr), 4, 4))
-        for s, q in enumerate(self.to_pinocchio(arr)):
-            pin.forwardKinematics(model, data, q)
-            out[s] = pin.updateFramePlacement(model, data, fid).homogeneous
-        return out[0] if single else out
+        return self._forward(Q, frame, pose=True)
 
     def fk(self, Q: Any, frame: str | None = None) -> np.ndarray:
         """Tip (or ``frame``) positions in the world frame: (S, nq) -> (S, 3); (nq,) -> (3,)."""
+        return self._forward(Q, frame, pose=False)
+
+    def _forward(self, Q: Any, frame: str | None, *, pose: bool) -> np.ndarray:
         arr, single = self.as_batch(Q)
         fid = self.tip_frame_id if frame is None else self._frame_id(frame)
-        model, data = self.model, self._data
-        out = np.empty((len(arr), 3))
-        for s, q in enumerate(self.to_pinocchio(arr)):
-            pin.forwardKinematics(model, data, q)
-            out[s] = pin.updateFramePlacement(model, data, fid).translation
+        out = forward(self.model, self._data, self.to_pinocchio(arr), fid, pose=pose)
         return out[0] if single else out
 
     def link_positions(self, q: Any) -> np.ndarray:
-        """World positions of every joint origin along the tip's chain, then the tip: (nq+1, 3)-ish."""
+        """World positions of every joint origin along the tip's chain, then the tip: (len(chain) + 1, 3)."""
         arr, _ = self.as_batch(q, "q")
-        qp = self.to_pinocchio(arr)[0]
-        pin.forwardKinematics(self.model, self._data, qp)
-        joint = self.model.frames[self.tip_frame_id].parentJoint
-        chain = []
-        while joint:
-            chain.append(joint)
-            joint = self.model.parents[joint]
-        points = [np.array(self._data.oMi[j].translation) for j in reversed(chain)]
-        points.append(np.array(pin.updateFramePlacement(self.model, self._data, self.tip_frame_id).translation))
-        return np.array(points)
+        pin.forwardKinematics(self.model, self._data, self.to_pinocchio(arr)[0])
+        return self.chain.joint_positions(self._data)
 
     def tip_jacobian(self, q: Any) -> np.ndarray:
         """(6, nq) Jacobian of the tip, linear rows first, in the world-aligned tip frame."""
@@ -403,16 +379,14 @@ class Robot:
         J = pin.computeFrameJacobian(self.model, self._data, qp, self.tip_frame_id, pin.LOCAL_WORLD_ALIGNED)
         return np.array(J)
 
-    def point_query(self, obstacles: ObstacleLike = None, *, self_collision: bool = True) -> PointQuery:
-        """Unvalidated single-configuration tip pose, Jacobian and collision calls for inner loops
-        (see :class:`PointQuery`)."""
-        world = self.collision_world(obstacles, self_collision=self_collision)
-        query = self._point_queries.get(id(world))
-        if query is None or query._world is not world:
-            query = self._point_queries[id(world)] = PointQuery(self, world)
-            if len(self._point_queries) > _MAX_CACHED_WORLDS:
-                self._point_queries.pop(next(iter(self._point_queries)))
-        return query
+    def pose_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Unchecked, for inner loops: the tip's (rotation (3, 3), position (3,), Jacobian (6, nq), linear
+        rows first, world-aligned) from one forward pass. ``q`` must be a finite (nq,) float array."""
+        model, data, fid = self.model, self._data, self.tip_frame_id
+        pin.computeJointJacobians(model, data, q if not self._unbounded else self.to_pinocchio(q[None, :])[0])
+        placement = pin.updateFramePlacement(model, data, fid)
+        return placement.rotation, placement.translation, pin.getFrameJacobian(model, data, fid,
+                                                                               pin.LOCAL_WORLD_ALIGNED)
 
     def _frame_id(self, frame: str) -> int:
         """Frame id by name; a link (BODY frame) wins when a joint has the same name."""
@@ -425,25 +399,18 @@ class Robot:
     # ----------------------------------------------------------------- collision
     def collision_world(self, obstacles: ObstacleLike = None, *, self_collision: bool = True,
                         margin: float = 0.0) -> CollisionWorld:
-        """The (cached) collision world of this robot with ``obstacles`` (see :class:`CollisionWorld`)."""
-        last = self._last_world
-        if last is not None and last[0] is obstacles and last[1] == (self_collision, margin):
-            return last[2]  # the planner asks about the same scene object thousands of times
-        if not (math.isfinite(margin) and margin >= 0):
-            raise InvalidInputError(f"margin must be a finite distance >= 0, got {margin!r}")
+        """This robot bound to ``obstacles``: the :class:`~armswarm.collision.CollisionWorld` that answers
+        every collision query; built once per (scene, self_collision, margin) and cached here."""
         scene = as_scene(obstacles)
         key = (scene, bool(self_collision), float(margin))
         world = self._worlds.get(key)
         if world is None:
-            world = CollisionWorld(self.model, self.collision_model, self._self_pairs if self_collision else [], scene,
-                                   margin=margin)
+            world = CollisionWorld(self, scene, self_collision=self_collision, margin=margin)
             self._worlds[key] = world
             if len(self._worlds) > _MAX_CACHED_WORLDS:
                 self._worlds.popitem(last=False)
         else:
             self._worlds.move_to_end(key)
-        if isinstance(obstacles, Scene):
-            self._last_world = (obstacles, (self_collision, margin), world)
         return world
 
     def in_collision(self, Q: Any, obstacles: ObstacleLike = None, *, self_collision: bool = True,
@@ -453,63 +420,23 @@ class Robot:
         With ``margin`` > 0, a link closer than ``margin`` to an obstacle (``2 * margin`` to another
         link) counts as colliding: a conservative check for motions between samples.
         """
-        arr, single = self.as_batch(Q)
-        world = self.collision_world(obstacles, self_collision=self_collision, margin=margin)
-        hit = world.collide(self.to_pinocchio(arr))
-        return bool(hit[0]) if single else hit
+        return self.collision_world(obstacles, self_collision=self_collision, margin=margin).in_collision(Q)
 
     def any_in_collision(self, Q: Any, obstacles: ObstacleLike = None, *, self_collision: bool = True,
                          margin: float = 0.0) -> bool:
         """``in_collision(Q, ...).any()``, stopping at the first colliding configuration (in order)."""
-        arr, _ = self.as_batch(Q)
-        world = self.collision_world(obstacles, self_collision=self_collision, margin=margin)
-        return world.collide_any(self.to_pinocchio(arr))
+        return self.collision_world(obstacles, self_collision=self_collision, margin=margin).any_in_collision(Q)
 
     def clearance(self, Q: Any, obstacles: ObstacleLike = None, *, self_collision: bool = True) -> np.ndarray:
         """Minimum signed distance over links vs obstacles and self pairs (negative = penetration).
 
         (S, nq) -> (S,); (nq,) -> float. ``inf`` when there is nothing to collide with.
         """
-        arr, single = self.as_batch(Q)
-        dist = self.collision_world(obstacles, self_collision=self_collision).distance(self.to_pinocchio(arr))
-        return float(dist[0]) if single else dist
+        return self.collision_world(obstacles, self_collision=self_collision).clearance(Q)
 
     def colliding_pairs(self, q: Any, obstacles: ObstacleLike = None) -> list[tuple[str, str]]:
         """Names of the (link, obstacle-or-link) pairs in contact at one configuration."""
-        arr, _ = self.as_batch(q, "q")
-        return self.collision_world(obstacles).colliding_pairs(self.to_pinocchio(arr)[0])
-
-
-class PointQuery:
-    """Tip pose + Jacobian from one forward-kinematics pass, and a collision test, for one
-    configuration at a time, with no input validation (a few microseconds per call instead of ten).
-
-    Made by :meth:`Robot.point_query`; ``q`` must be a finite (nq,) float array inside the limits.
-    Used by the planner's damped-least-squares polish, which validates its start once; the public
-    :class:`Robot` methods remain the checked, batched interface, and the planner's final re-check
-    of an answer uses them.
-    """
-
-    def __init__(self, robot: Robot, world: CollisionWorld):
-        self._model, self._data = robot.model, robot.model.createData()
-        self._fid = robot.tip_frame_id
-        self._world = world
-        self._convert = robot.to_pinocchio if robot._unbounded else None
-
-    def _pin(self, q: np.ndarray) -> np.ndarray:
-        return q if self._convert is None else self._convert(q[None, :])[0]
-
-    def pose_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(rotation (3, 3), position (3,), Jacobian (6, nq), linear rows first, world-aligned) of the tip."""
-        model, data, fid = self._model, self._data, self._fid
-        pin.computeJointJacobians(model, data, self._pin(q))
-        placement = pin.updateFramePlacement(model, data, fid)
-        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-        return placement.rotation, placement.translation, J
-
-    def collides(self, q: np.ndarray) -> bool:
-        """True when the configuration touches an obstacle (or itself, if the world checks that)."""
-        return self._world.collide_one(self._pin(q))
+        return self.collision_world(obstacles).colliding_pairs(q)
 
 
 def _rebuild_robot(urdf_text: str, init_args: dict[str, Any]) -> Robot:
@@ -518,4 +445,12 @@ def _rebuild_robot(urdf_text: str, init_args: dict[str, Any]) -> Robot:
     if args.get("urdf_path") and not Path(args["urdf_path"]).is_file():
         args["urdf_path"] = None  # another machine: rebuild from the text alone
     robot = Robot(urdf_text, **args)
-    return robot.with_convex_hulls() if hulls else robot
+    return robot.convex_hulls if hulls else robot
+
+
+def as_robot(value: Any, what: str = "robot") -> Robot:
+    """``value`` when it is a :class:`Robot`, else :class:`~armswarm.InvalidInputError` saying how to make one."""
+    if isinstance(value, Robot):
+        return value
+    raise InvalidInputError(f"{what} must be an armswarm.Robot (aw.load_robot(name) or aw.Robot.from_urdf(path)), "
+                            f"got {type(value).__name__}")

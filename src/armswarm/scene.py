@@ -411,6 +411,10 @@ class Scene:
                 raise SceneError(f"a Scene holds obstacles (Box, Prism, Sphere, Capsule, Mesh), got {ob!r}")
         object.__setattr__(self, "obstacles", obstacles)
         object.__setattr__(self, "_containing", {})  # point -> obstacles_containing(point)
+        object.__setattr__(self, "_hash", hash(obstacles))  # robots look their worlds up by scene
+
+    def __hash__(self) -> int:
+        return self._hash
 
     def __iter__(self) -> Iterator[Obstacle]:
         return iter(self.obstacles)

@@ -1,8 +1,8 @@
 """Parameter sweeps: a Cartesian grid of one method's hyper-parameters x seeded runs.
 
-Every (grid point, run) is one task, ``plan(robot, goal, scene, method=..., params=point,
-seed=task_seed(seed, run), path=False, swarm_tol="tol")`` (the paper's problem is the goal
-configuration, and the swarm alone must meet the tolerance), run on an
+Every (grid point, run) is one task, ``plan(robot, goal, scene, settings=settings, params=point,
+seed=task_seed(seed, run))`` with ``path=False`` and, unless asked otherwise, ``swarm_tol="tol"``
+(the paper's problem is the goal configuration, and the swarm alone must meet the tolerance), run on an
 :class:`~armswarm.executor.Executor`, so the rows are identical in this process, on local worker
 processes and on Dask.
 
@@ -35,19 +35,20 @@ from typing import Any, get_type_hints
 
 import numpy as np
 
+from . import checks
 from .errors import InvalidInputError, UnknownChoiceError
 from .executor import Executor, Shared, task_seed
-from .goal import Goal
 from .optim.params import PARAM_TYPES, check_method, resolve_params
-from .planner import handover_cost, plan
-from .robot import Robot
+from .planner import plan
+from .robot import Robot, as_robot
 from .scenarios import PAPER_GOAL
 from .scene import ObstacleLike, Scene, as_scene
+from .settings import PlanSettings
+from .tables import markdown_table
 
-__all__ = ["PENALTIES", "TIMING_FIELDS", "PointSummary", "SkippedPoint", "SweepResult", "SweepRow", "grid_points",
+__all__ = ["TIMING_FIELDS", "PointSummary", "SkippedPoint", "SweepResult", "SweepRow", "grid_points",
            "check_grid", "parse_param", "plot_sweep", "run_sweep", "sweepable_params", "valid_points"]
 
-PENALTIES = ("paper", "clearance")
 #: Row fields that are wall times and so differ from one execution to the next.
 TIMING_FIELDS = ("swarm_time_s", "time_s")
 _RESULT_FIELDS = ("success", "swarm_success", "status", "swarm_error", "error", "iterations", "evaluations",
@@ -64,17 +65,6 @@ def sweepable_params(method: str) -> dict[str, type]:
     return {f.name: hints[f.name] for f in dataclasses.fields(cls) if hints[f.name] in (int, float)}
 
 
-def finite_number(text: str, what: str) -> float:
-    """``text`` as a finite float; else an InvalidInputError that starts with ``what`` (e.g. "c1:")."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise InvalidInputError(f"{what} {text.strip()!r} is not a number") from None
-    if not math.isfinite(value):
-        raise InvalidInputError(f"{what} {text.strip()!r} is not finite")
-    return value
-
-
 def parse_param(text: str) -> tuple[str, tuple[float, ...]]:
     """``"c1=2.0,2.4,2.8"`` -> ``("c1", (2.0, 2.4, 2.8))``; ``"c1=2:4:0.5"`` is 2, 2.5, ..., 4 (inclusive).
 
@@ -89,14 +79,14 @@ def parse_param(text: str) -> tuple[str, tuple[float, ...]]:
         parts = rest.split(":")
         if len(parts) != 3:
             raise InvalidInputError(f"{what}: a range is START:STOP:STEP, got {rest!r}")
-        start, stop, step = (finite_number(p, f"{what}:") for p in parts)
+        start, stop, step = (checks.number_text(p, f"{what}:") for p in parts)
         if step <= 0 or stop < start:
             raise InvalidInputError(f"{what}: a range START:STOP:STEP needs STEP > 0 and STOP >= START, got {rest!r}")
         count = math.floor((stop - start) / step + 1e-9) + 1
         if count > _MAX_RANGE_VALUES:
             raise InvalidInputError(f"{what}: {rest!r} gives {count} values (at most {_MAX_RANGE_VALUES})")
         return name, tuple(round(start + k * step, 12) for k in range(count))
-    return name, tuple(finite_number(v, f"{what}:") for v in rest.split(","))
+    return name, tuple(checks.number_text(v, f"{what}:") for v in rest.split(","))
 
 
 def check_grid(method: str, grid: Mapping[str, Iterable[float]] | None) -> dict[str, tuple[float, ...]]:
@@ -167,12 +157,7 @@ class SweepProblem:
     robot: Robot
     scene: Scene
     goal: tuple[float, ...]
-    method: str
-    tol: float | None
-    penalty: str
-    pop_size: int | None
-    max_iter: int | None
-    swarm_tol: float | str = "tol"
+    settings: PlanSettings
 
 
 @dataclass(frozen=True)
@@ -216,14 +201,9 @@ class SweepRow:
 def run_sweep_task(task: SweepTask) -> SweepRow:
     """Run one task (module-level, so worker processes can import it)."""
     p = task.problem.value
-    options = {k: v for k, v in (("pop_size", p.pop_size), ("max_iter", p.max_iter)) if v is not None}
     params = dict(task.params)
-    result = plan(p.robot, p.goal, p.scene, method=p.method, seed=task.seed, tol=p.tol, penalty=p.penalty,
-                  path=False, params=params, swarm_tol=p.swarm_tol, **options)
-    return SweepRow(p.method, task.point, params, task.run, task.seed, bool(result.success),
-                    bool(result.swarm_success), result.status, float(result.swarm_error), float(result.error),
-                    int(result.iterations), int(result.evaluations), float(result.swarm_time_s),
-                    float(result.time_s))
+    row = plan(p.robot, p.goal, p.scene, seed=task.seed, settings=p.settings, params=params).row()
+    return SweepRow(p.settings.method, task.point, params, task.run, task.seed, *(row[k] for k in _RESULT_FIELDS))
 
 
 # --------------------------------------------------------------------------- results
@@ -301,9 +281,9 @@ class SweepResult:
         for sk in self.skipped:
             body.append((sk.point, [str(sk.point), *(f"{sk.params[n]:g}" for n in names), "0",
                                     f"skipped: {sk.reason}"]))
-        lines = ["| " + " | ".join(head) + " |", "|" + "---:|" * len(head)]
-        lines += ["| " + " | ".join(cells) + " |" for _, cells in sorted(body, key=lambda b: b[0])]
-        return "\n".join(lines)
+        width = len(head)  # a skipped point's row says why in one cell; pad it to the header
+        rows = [[*cells, *[""] * (width - len(cells))] for _, cells in sorted(body, key=lambda b: b[0])]
+        return markdown_table(head, rows, left=0)
 
     def write_csv(self, path: str | os.PathLike) -> Path:
         """Write every row (see the module docstring); replaces ``path`` atomically. Returns the path."""
@@ -338,12 +318,6 @@ def check_position(goal: Any) -> tuple[float, ...]:
     return tuple(float(v) for v in arr)
 
 
-def _check_count(value: Any, what: str, minimum: int) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InvalidInputError(f"{what} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def run_sweep(
     robot: Robot,
     scene: ObstacleLike,
@@ -353,13 +327,10 @@ def run_sweep(
     runs: int = 10,
     seed: int = 0,
     goal: Sequence[float] = PAPER_GOAL,
-    tol: float | None = None,
-    penalty: str = "paper",
-    pop_size: int | None = None,
-    max_iter: int | None = None,
-    swarm_tol: float | str = "tol",
+    settings: PlanSettings | None = None,
     skip_invalid: bool = False,
     executor: Executor | None = None,
+    **options: Any,
 ) -> SweepResult:
     """Run ``runs`` seeded plans for every point of the Cartesian ``grid`` of ``method``'s parameters.
 
@@ -371,10 +342,10 @@ def run_sweep(
             numeric fields of the method's dataclass (:func:`sweepable_params`). None or empty:
             the preset alone.
         runs: seeded runs per grid point; seed: the sweep's seed (>= 0), see the module docstring.
-        tol, penalty, pop_size, max_iter: as for :func:`armswarm.plan` (None: the paper's defaults).
-        swarm_tol: where the swarm hands over to the polish, as for :func:`armswarm.plan`; default
-            ``"tol"`` (the swarm alone must meet the tolerance, as in the paper), so that the
-            swarm's success rate and loop count measure the swept parameters.
+        settings, **options: how each run plans, as for :func:`armswarm.plan` (``tol``, ``penalty``,
+            ``pop_size``, ``max_iter``, ...); ``path`` is always False, and ``swarm_tol`` defaults to
+            ``"tol"`` (the swarm alone must meet the tolerance, as in the paper), so that the swarm's
+            success rate and loop count measure the swept parameters.
         skip_invalid: leave out grid points the method refuses (PSO-C's c1 + c2 <= 4, ...) instead
             of raising; they are listed in ``result.skipped``.
         executor: where to run (default: this process); results do not depend on it.
@@ -383,22 +354,15 @@ def run_sweep(
         InvalidInputError / UnknownChoiceError: a bad name, value or grid point, before any run.
     """
     checked = check_grid(method, grid)
-    runs = _check_count(runs, "runs", 1)
-    seed = _check_count(seed, "seed", 0)
-    if not isinstance(robot, Robot):
-        raise InvalidInputError(f"robot must be an armswarm.Robot, got {type(robot).__name__}")
+    runs = checks.count(runs, "runs", 1)
+    seed = checks.count(seed, "seed", 0)
+    robot = as_robot(robot)
     goal_xyz = check_position(goal)
-    if tol is not None and not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
-        raise InvalidInputError(f"tol must be a finite number > 0, got {tol!r}")
-    if penalty not in PENALTIES:
-        raise UnknownChoiceError("penalty", penalty, PENALTIES)
-    pop_size = None if pop_size is None else _check_count(pop_size, "pop_size", 1)
-    max_iter = None if max_iter is None else _check_count(max_iter, "max_iter", 1)
-    handover_cost(robot, Goal.parse(robot, goal_xyz, tol), swarm_tol)  # a bad swarm_tol fails here, not in a worker
+    base = PlanSettings(swarm_tol="tol") if settings is None else settings
+    settings = PlanSettings.from_options(base, **options, method=method, path=False)
 
     points, skipped = valid_points(method, checked, skip_invalid=skip_invalid)
-    problem = Shared(SweepProblem(robot, as_scene(scene), goal_xyz, method, None if tol is None else float(tol),
-                                  penalty, pop_size, max_iter, swarm_tol))
+    problem = Shared(SweepProblem(robot, as_scene(scene), goal_xyz, settings))
     tasks = [SweepTask(problem, index, tuple(point.items()), run, task_seed(seed, run))
              for index, point in points for run in range(runs)]
     own = executor is None

@@ -4,8 +4,9 @@ exact reflection of inside points, evaluate's output buffer, and no floating-poi
 import numpy as np
 import pytest
 
-from armswarm.optim import METHODS, Solver, minimize, qa_points, qa_vertex
+from armswarm.optim import METHODS, Solver, minimize
 from armswarm.optim.base import BoxBounds, evaluate, uniform_block
+from armswarm.optim.qa import qa_points, qa_vertex
 
 
 def _copy(rng: np.random.Generator) -> np.random.Generator:

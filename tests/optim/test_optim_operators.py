@@ -6,21 +6,10 @@ import numpy as np
 import pytest
 
 from armswarm.errors import InvalidInputError
-from armswarm.optim import (
-    PSOCParams,
-    QPSOCParams,
-    constriction_factor,
-    de_crossover,
-    de_donor_indices,
-    de_mutation,
-    de_select,
-    inertia_weight,
-    minimize,
-    qa_partner_indices,
-    qa_points,
-    qa_vertex,
-)
-from armswarm.optim.de import de_crossover_mask
+from armswarm.optim import PSOCParams, QPSOCParams, minimize
+from armswarm.optim.de import de_crossover, de_crossover_mask, de_donor_indices, de_mutation, de_select
+from armswarm.optim.pso import constriction_factor, inertia_weight
+from armswarm.optim.qa import qa_partner_indices, qa_points, qa_vertex
 
 
 def test_constriction_factor_matches_closed_form():
@@ -163,7 +152,7 @@ def test_de_selection_keeps_ties_as_the_trial():
 
 
 def test_de_best_base_starts_every_donor_from_the_best_member():
-    from armswarm.optim import de_mutation
+    from armswarm.optim.de import de_mutation
 
     X = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 4.0], [3.0, 9.0]])
     donors = np.array([[1, 2, 3, 0], [2, 3, 0, 1], [3, 0, 1, 2]])  # (3, S): r1, r2, r3 per target

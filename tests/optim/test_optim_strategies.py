@@ -12,9 +12,9 @@ from armswarm.optim import (
     PSOCParams,
     PSOWParams,
     Solver,
-    latin_hypercube,
     minimize,
 )
+from armswarm.optim.base import latin_hypercube
 
 BOUNDS = [(-5.0, 5.0)] * 4
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import armswarm as aw
-from armswarm.viz import plan_with_swarm_record, save_plan_html
+from armswarm.viz import save_plan_html
 
 # A 3-joint spatial arm with <visual> boxes and cylinders (and materials), metres.
 TINY_URDF = """<?xml version="1.0"?>
@@ -54,7 +54,7 @@ def tiny_urdf() -> str:
 def paper_plans() -> dict[int, aw.Plan]:
     """The paper's three scenes, planned once (pso-c, seed 0), with the swarm's best per iteration."""
     robot = aw.load_robot("planar5")
-    return {n: plan_with_swarm_record(robot, (22, 22), aw.paper_scene(n), method="pso-c", seed=0) for n in (0, 1, 2)}
+    return {n: aw.plan(robot, (22, 22), aw.paper_scene(n), method="pso-c", seed=0) for n in (0, 1, 2)}
 
 
 @pytest.fixture(scope="session")

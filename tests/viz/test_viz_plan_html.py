@@ -9,7 +9,7 @@ import pytest
 
 import armswarm as aw
 from armswarm.errors import InvalidInputError
-from armswarm.viz import plan_with_swarm_record, save_plan_html, trajectory_of, trajectory_source
+from armswarm.viz import save_plan_html, trajectory_of, trajectory_source
 from armswarm.viz.plan_html import plan_caption
 
 
@@ -45,8 +45,8 @@ def test_swarm_record_keeps_the_best_of_every_iteration(paper_plans):
     assert all(q.shape == (5,) for q in plan.swarm_best)
     seen = []
     robot = aw.load_robot("planar5")
-    stopped = plan_with_swarm_record(robot, (22, 22), aw.paper_scene(1), seed=0, swarm_tol="tol",
-                                     callback=lambda s: seen.append(s.iteration) or s.iteration >= 2)
+    stopped = aw.plan(robot, (22, 22), aw.paper_scene(1), seed=0, swarm_tol="tol",
+                      callback=lambda s: seen.append(s.iteration) or s.iteration >= 2)
     assert seen[:3] == [0, 1, 2] and len(stopped.swarm_best) == len(seen)
 
 

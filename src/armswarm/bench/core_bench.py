@@ -18,6 +18,7 @@ from ..library import example_robot_data_dir, load_robot
 from ..robot import Robot
 from ..scenarios import paper_scene
 from ..scene import Box, Scene
+from ..tables import markdown_table
 
 
 def _median_time(fn: Callable[[], object], min_time_s: float = 0.05, repeats: int = 7) -> float:
@@ -126,19 +127,14 @@ def run(sizes=(1, 60, 6000), seed: int = 0) -> list[dict]:
 
 
 def markdown(rows: list[dict]) -> str:
-    head = ("| robot | S | fk ours | fk raw | ratio | in_collision ours | raw, same call | ratio "
-            "| raw, every pair (pool) | raw loop | clearance ours | raw | ratio |\n"
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    lines = [head]
-    for r in rows:
-        call = "AABB tree" if r["broadphase"] else "every pair"
-        lines.append(
-            f"| {r['robot']} | {r['S']} | {r['fk_us']:.2f} | {r['fk_raw_us']:.2f} | {r['fk_us'] / r['fk_raw_us']:.2f} "
-            f"| {r['collide_us']:.2f} | {r['collide_raw_us']:.2f} ({call}) "
-            f"| {r['collide_us'] / r['collide_raw_us']:.2f} "
-            f"| {r['collide_pairs_us']:.2f} | {r['collide_loop_us']:.2f} | {r['clearance_us']:.2f} "
-            f"| {r['clearance_raw_us']:.2f} | {r['clearance_us'] / r['clearance_raw_us']:.2f} |")
-    return "\n".join(lines)
+    header = ("robot", "S", "fk ours", "fk raw", "ratio", "in_collision ours", "raw, same call", "ratio",
+              "raw, every pair (pool)", "raw loop", "clearance ours", "raw", "ratio")
+    return markdown_table(header, ([
+        r["robot"], r["S"], f"{r['fk_us']:.2f}", f"{r['fk_raw_us']:.2f}", f"{r['fk_us'] / r['fk_raw_us']:.2f}",
+        f"{r['collide_us']:.2f}", f"{r['collide_raw_us']:.2f} ({'AABB tree' if r['broadphase'] else 'every pair'})",
+        f"{r['collide_us'] / r['collide_raw_us']:.2f}", f"{r['collide_pairs_us']:.2f}", f"{r['collide_loop_us']:.2f}",
+        f"{r['clearance_us']:.2f}", f"{r['clearance_raw_us']:.2f}", f"{r['clearance_us'] / r['clearance_raw_us']:.2f}",
+    ] for r in rows))
 
 
 def machine() -> str:

@@ -25,13 +25,17 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..executor import task_seed
+from ..goal import Goal
 from ..library import load_robot
 from ..objective import GoalObjective
 from ..optim import METHODS
-from ..planner import plan, search_robot
+from ..planner import plan
+from ..problem import search_robot
 from ..robot import Robot
 from ..scenarios import load_scene
 from ..scene import Scene
+from ..tables import markdown_table
 
 OURS = (*METHODS, "de-best")
 PEERS = ("dls-restarts", "scipy-de")
@@ -101,7 +105,7 @@ def dls_restarts(robot: Robot, scene: Scene, goal: np.ndarray, tol: float, rng: 
 def scipy_de(robot: Robot, scene: Scene, goal: np.ndarray, tol: float, seed: int) -> tuple[np.ndarray, bool, int]:
     from scipy.optimize import differential_evolution
 
-    objective = GoalObjective(robot, goal, scene)
+    objective = GoalObjective(robot.collision_world(scene), Goal.parse(goal, reach=robot.reach, tol=tol))
 
     def stop(intermediate_result) -> bool:  # scipy passes an OptimizeResult to a parameter of this name
         return intermediate_result.fun <= tol
@@ -130,17 +134,17 @@ def run(robot_name: str = "panda", scene_name: str = "shelf", n_targets: int = 1
     bar = tqdm(total=len(methods) * len(goals), disable=not progress, desc="bench ik", unit="solve", leave=False)
     for method in methods:
         for i, goal in enumerate(goals):
-            task_seed = int(np.random.SeedSequence([seed, i, (*OURS, *PEERS).index(method)]).generate_state(1)[0])
+            s = task_seed(seed, i, (*OURS, *PEERS).index(method))
             start = time.perf_counter()
             if method in OURS:
                 kw = {"method": "de", "params": {"base": "best"}} if method == "de-best" else {"method": method}
-                p = plan(robot, goal, scene, tol=tol, swarm_tol=swarm_tol, seed=task_seed, path=False, **kw)
+                p = plan(robot, goal, scene, tol=tol, swarm_tol=swarm_tol, seed=s, path=False, **kw)
                 q, ok, evals = p.q, p.success, p.evaluations
             elif method == "dls-restarts":
-                q, ok = dls_restarts(searcher, scene, goal, tol, np.random.default_rng(task_seed))
+                q, ok = dls_restarts(searcher, scene, goal, tol, np.random.default_rng(s))
                 evals = 0
             else:
-                q, ok, evals = scipy_de(searcher, scene, goal, tol, task_seed)
+                q, ok, evals = scipy_de(searcher, scene, goal, tol, s)
             elapsed = time.perf_counter() - start
             error, collides = checker.error_and_collision(q, goal)
             rows.append({"method": method, "target": i, "success": bool(ok), "time_s": elapsed, "error": error,
@@ -167,12 +171,11 @@ def summarise(rows: Sequence[dict]) -> list[dict]:
 
 
 def markdown(summary: Sequence[dict]) -> str:
-    lines = ["| method | success | median (ms) | p95 (ms) | mean error of successes (mm) | min clearance (mm) "
-             "| successes the exact-mesh check rejects |", "|---|---:|---:|---:|---:|---:|---:|"]
-    for s in summary:
-        lines.append(f"| {s['method']} | {s['success_rate']:.1%} | {s['median_ms']:.2f} | {s['p95_ms']:.1f} "
-                     f"| {s['mean_error_mm']:.4f} | {s['min_clearance_mm']:.1f} | {s['rejected_by_exact_check']} |")
-    return "\n".join(lines)
+    header = ("method", "success", "median (ms)", "p95 (ms)", "mean error of successes (mm)", "min clearance (mm)",
+              "successes the exact-mesh check rejects")
+    return markdown_table(header, ([s["method"], f"{s['success_rate']:.1%}", f"{s['median_ms']:.2f}",
+                                    f"{s['p95_ms']:.1f}", f"{s['mean_error_mm']:.4f}", f"{s['min_clearance_mm']:.1f}",
+                                    s["rejected_by_exact_check"]] for s in summary))
 
 
 def write_outputs(rows: Sequence[dict], out_dir: str | Path) -> dict[str, Path]:

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from armswarm import tables
 from armswarm.optim import METHODS, Solver, minimize
 
 __all__ = ["CONFIGS", "SCIPY_CONFIGS", "main", "markdown_table", "overhead", "rosenbrock", "shifted_sphere",
@@ -195,9 +196,7 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
             return f"{v:.0f}" if abs(v) >= 1000 else f"{v:.1f}"
         return str(v)
 
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in rows]
-    return "\n".join(lines)
+    return tables.markdown_table(cols, ([fmt(r[c]) for c in cols] for r in rows), left=len(cols))
 
 
 def main() -> dict[str, list[dict[str, Any]]]:

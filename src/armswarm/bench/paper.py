@@ -29,14 +29,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..goal import Goal
+from .. import executor
 from ..library import load_robot
 from ..objective import GoalObjective
 from ..optim import METHODS
-from ..planner import handover_cost, plan, polish_configuration
+from ..planner import plan
+from ..polish import polish
+from ..problem import build_problem
 from ..robot import Robot
 from ..scenarios import PAPER_GOAL, paper_scene
 from ..scene import Scene
+from ..tables import markdown_table
 
 SCENES = (0, 1, 2)
 SCENE_TITLES = {0: "Table 3: free space", 1: "Table 4: one obstacle", 2: "Table 5: two obstacles"}
@@ -66,6 +69,9 @@ PEER_HANDOVER = "scipy-de+polish"
 # Not in the paper: DE with the current best as I_r1 (DE/best/1), our documented alternative reading.
 VARIANTS: dict[str, tuple[str, dict]] = {"de-best": ("de", {"params": {"base": "best"}})}
 COLUMNS = (*METHODS, *VARIANTS, PEER)
+# RunRow's fields taken from Plan.row(), in RunRow's order.
+_RUN_FIELDS = ("success", "swarm_success", "status", "swarm_error", "error", "swarm_time_s", "time_s", "iterations",
+               "evaluations")
 
 
 @dataclass
@@ -90,9 +96,10 @@ class RunRow:
 
 
 def task_seed(seed: int, scene: int, method: str, run: int) -> int:
-    """A run's seed from the bench seed and the run's identity (never from execution order)."""
+    """A run's seed from the bench seed and the run's identity (never from execution order):
+    :func:`armswarm.executor.task_seed` of (scene, the method's column, run)."""
     method_index = COLUMNS.index(PEER if method == PEER_HANDOVER else method)  # both scipy runs share a stream
-    return int(np.random.SeedSequence([seed, scene, method_index, run]).generate_state(1)[0])
+    return executor.task_seed(seed, scene, method_index, run)
 
 
 @functools.cache
@@ -128,8 +135,8 @@ def run_one(scene: int, method: str, run: int, seed: int, mode: str = "paper") -
     # The paper's problem is the goal configuration: time it without the start -> goal path.
     p = plan(robot, PAPER_GOAL, _scene(scene), method=name, seed=s, path=False,
              swarm_tol="tol" if mode == "paper" else "auto", **options)
-    return RunRow(scene, method, run, s, p.success, p.swarm_success, p.status, p.swarm_error, p.error,
-                  p.swarm_time_s, p.time_s, p.iterations, p.evaluations, [float(h) for h in p.history], mode)
+    row = p.row()
+    return RunRow(scene, method, run, s, *(row[k] for k in _RUN_FIELDS), [float(h) for h in p.history], mode)
 
 
 def _run_scipy(robot, scene: int, run: int, seed: int, handover: bool = False, mode: str = "paper") -> RunRow:
@@ -137,11 +144,11 @@ def _run_scipy(robot, scene: int, run: int, seed: int, handover: bool = False, m
     is <= plan()'s default hand-over cost, then one armswarm polish (timed with it)."""
     from scipy.optimize import differential_evolution
 
-    goal = Goal.parse(robot, PAPER_GOAL, 0.1)
-    sc = _scene(scene)
-    objective = GoalObjective(robot, goal.position, sc)
+    problem = build_problem(robot, PAPER_GOAL, _scene(scene), tol=0.1)  # plan()'s defaults otherwise
+    goal, world, sc = problem.goal, problem.search, problem.scene
+    objective = GoalObjective(world, goal)
     tol = goal.tol
-    stop_at = handover_cost(robot, goal, "auto") if handover else tol
+    stop_at = problem.handover if handover else tol
     history: list[float] = []
 
     def stop(intermediate_result) -> bool:
@@ -156,7 +163,7 @@ def _run_scipy(robot, scene: int, run: int, seed: int, handover: bool = False, m
     q = swarm_q = np.asarray(res.x)
     swarm_time = time.perf_counter() - start
     if handover and res.fun < objective.collision_weight:
-        q, _ = polish_configuration(robot, swarm_q, goal, sc)
+        q, _ = polish(world, goal, swarm_q)
     elapsed = time.perf_counter() - start
 
     def checked(x: np.ndarray) -> tuple[float, bool]:  # (error, within tol and collision-free)
@@ -218,16 +225,14 @@ def speed_summary(rows: Sequence[RunRow]) -> dict[str, dict[str, float]]:
 
 def speed_markdown(rows: Sequence[RunRow]) -> str:
     summary = speed_summary(rows)
-    lines = ["| method | what runs | success | median time per solve (ms) | p95 (ms) | median evaluations "
-             "| median iterations | speed-up vs scipy DE (median times) |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
     what = {PEER: "scipy DE to the tolerance 0.1", PEER_HANDOVER: "scipy DE to cost 5, then our polish"}
-    for m, v in summary.items():
-        ratio = f"{v['speedup_vs_scipy']:.1f}x" if m != PEER and "speedup_vs_scipy" in v else ""
-        lines.append(f"| {m} | {what.get(m, 'plan() defaults, path=False')} | {v['success_rate']:.0%} "
-                     f"| {v['median_time_ms']:.2f} | {v['p95_time_ms']:.2f} | {v['median_evals']:.0f} "
-                     f"| {v['median_iterations']:.0f} | {ratio} |")
-    return "\n".join(lines)
+    header = ("method", "what runs", "success", "median time per solve (ms)", "p95 (ms)", "median evaluations",
+              "median iterations", "speed-up vs scipy DE (median times)")
+    return markdown_table(header, ([
+        m, what.get(m, "plan() defaults, path=False"), f"{v['success_rate']:.0%}", f"{v['median_time_ms']:.2f}",
+        f"{v['p95_time_ms']:.2f}", f"{v['median_evals']:.0f}", f"{v['median_iterations']:.0f}",
+        f"{v['speedup_vs_scipy']:.1f}x" if m != PEER and "speedup_vs_scipy" in v else "",
+    ] for m, v in summary.items()), left=2)
 
 
 def _progress(total: int, enabled: bool, desc: str):
@@ -259,30 +264,25 @@ def aggregate(rows: Sequence[RunRow]) -> dict[int, dict[str, dict[str, float]]]:
 
 def table_markdown(summary: dict, scene: int) -> str:
     methods = [m for m in COLUMNS if m in summary[scene]]
-    head = "| measure | " + " | ".join(f"{m} ours | {m} paper" if m in PAPER_TABLES[scene] else f"{m}"
-                                      for m in methods) + " |"
-    sep = "|---|" + "|".join("---:|---:" if m in PAPER_TABLES[scene] else "---:" for m in methods) + "|"
-    lines = [f"**{SCENE_TITLES[scene]}**", "", head, sep]
+    paper = PAPER_TABLES[scene]
+    header = ["measure", *(c for m in methods for c in ((f"{m} ours", f"{m} paper") if m in paper else (m,)))]
 
-    def cells(key: str, paper_index: int | None, fmt: str) -> str:
-        parts = []
+    def cells(key: str, paper_index: int | None, fmt: str) -> list[str]:
+        out = []
         for m in methods:
-            ours = format(summary[scene][m][key], fmt)
-            if m in PAPER_TABLES[scene]:
-                paper = format(PAPER_TABLES[scene][m][paper_index], fmt) if paper_index is not None else "-"
-                parts.append(f"{ours} | {paper}")
-            else:
-                parts.append(ours)
-        return " | ".join(parts)
+            out.append(format(summary[scene][m][key], fmt))
+            if m in paper:
+                out.append(format(paper[m][paper_index], fmt) if paper_index is not None else "-")
+        return out
 
-    lines.append(f"| average error | {cells('avg_error', 0, '.4f')} |")
-    lines.append(f"| average converging time (s) | {cells('avg_time_s', 1, '.4f')} |")
-    lines.append(f"| average loop count | {cells('avg_loops', 2, '.1f')} |")
-    lines.append(f"| success, swarm alone (paper's sense) | {cells('swarm_success_rate', None, '.0%')} |")
-    lines.append(f"| success of plan() (after polish) | {cells('success_rate', None, '.0%')} |")
-    lines.append(f"| median time per solve (ms) | {cells('median_time_s_ms', None, '.2f')} |")
-    lines.append(f"| median evaluations | {cells('median_evals', None, '.0f')} |")
-    return "\n".join(lines)
+    measures = (("average error", "avg_error", 0, ".4f"), ("average converging time (s)", "avg_time_s", 1, ".4f"),
+                ("average loop count", "avg_loops", 2, ".1f"),
+                ("success, swarm alone (paper's sense)", "swarm_success_rate", None, ".0%"),
+                ("success of plan() (after polish)", "success_rate", None, ".0%"),
+                ("median time per solve (ms)", "median_time_s_ms", None, ".2f"),
+                ("median evaluations", "median_evals", None, ".0f"))
+    table = markdown_table(header, ([label, *cells(key, index, fmt)] for label, key, index, fmt in measures))
+    return f"**{SCENE_TITLES[scene]}**\n\n{table}"
 
 
 def _with_ms(summary: dict) -> dict:

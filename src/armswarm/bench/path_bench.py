@@ -12,6 +12,7 @@ import numpy as np
 from ..library import load_robot
 from ..planner import plan
 from ..scenarios import PAPER_GOAL, paper_scene
+from ..tables import markdown_table
 
 # Starts: the paper's (all zeros) and one whose straight line to the goal crosses obstacle 1.
 STARTS = {"zeros": np.zeros(5), "behind-obstacle-1": np.radians([-67.1, 86.1, 85.7, 74.3, 51.4])}
@@ -44,15 +45,13 @@ def run(runs: int = 20, method: str = "pso-c") -> list[dict]:
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = ["| scene | start | success | straight / RRT | median path time (ms) | median RRT iterations "
-             "| length before -> after shortcut (rad) | median duration (s) | median whole plan (ms) |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        lines.append(f"| {r['scene']} | {r['start']} | {r['success']:.0%} | {r['straight']} / {r['rrt']} "
-                     f"| {r['median_path_ms']:.1f} | {r['median_rrt_iters']:.0f} "
-                     f"| {r['median_raw_len']:.2f} -> {r['median_len']:.2f} | {r['median_duration_s']:.2f} "
-                     f"| {r['median_plan_ms']:.1f} |")
-    return "\n".join(lines)
+    header = ("scene", "start", "success", "straight / RRT", "median path time (ms)", "median RRT iterations",
+              "length before -> after shortcut (rad)", "median duration (s)", "median whole plan (ms)")
+    return markdown_table(header, ([
+        r["scene"], r["start"], f"{r['success']:.0%}", f"{r['straight']} / {r['rrt']}", f"{r['median_path_ms']:.1f}",
+        f"{r['median_rrt_iters']:.0f}", f"{r['median_raw_len']:.2f} -> {r['median_len']:.2f}",
+        f"{r['median_duration_s']:.2f}", f"{r['median_plan_ms']:.1f}",
+    ] for r in rows), left=2)
 
 
 if __name__ == "__main__":

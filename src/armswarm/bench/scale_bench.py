@@ -30,6 +30,7 @@ from ..executor import Executor
 from ..library import load_robot
 from ..scenarios import PAPER_GOAL, paper_scene
 from ..sweep import TIMING_FIELDS, SweepResult, run_sweep
+from ..tables import markdown_table
 
 WORKERS = 2
 CHUNK = 25
@@ -121,14 +122,12 @@ def run(runs: int = 400, tiny_runs: int = 1500, seed: int = 0) -> list[ScaleRow]
 
 def markdown(rows: list[ScaleRow]) -> str:
     """The rows as a Markdown table."""
-    lines = ["| workload | backend | workers | runs | start-up (s) | wall (s) | runs/s | speed-up vs 1 CPU | "
-             "plan() per run (ms) | dispatch per task (ms) | rows identical |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
-    for r in rows:
-        lines.append(f"| {r.workload} | {r.backend} | {r.workers} | {r.runs} | {r.startup_s:.2f} | {r.wall_s:.2f} "
-                     f"| {r.runs_per_s:.0f} | {r.speedup:.2f}x | {r.plan_ms:.2f} | {r.dispatch_ms:.2f} "
-                     f"| {'yes' if r.identical else 'NO'} |")
-    return "\n".join(lines)
+    header = ("workload", "backend", "workers", "runs", "start-up (s)", "wall (s)", "runs/s", "speed-up vs 1 CPU",
+              "plan() per run (ms)", "dispatch per task (ms)", "rows identical")
+    return markdown_table(header, ([
+        r.workload, r.backend, r.workers, r.runs, f"{r.startup_s:.2f}", f"{r.wall_s:.2f}", f"{r.runs_per_s:.0f}",
+        f"{r.speedup:.2f}x", f"{r.plan_ms:.2f}", f"{r.dispatch_ms:.2f}", "yes" if r.identical else "NO",
+    ] for r in rows), left=2)
 
 
 def main(argv=None) -> None:

@@ -11,18 +11,16 @@ All share iterated local search (restarts), elite preservation, bounds handling,
 target/max-iteration stopping. :class:`Solver` exposes the same run one generation at a time.
 """
 
-from .base import BOUNDS_MODES, INITS, IterState, OptimizeResult, latin_hypercube, parse_bounds
-from .de import DEParams, de_crossover, de_crossover_mask, de_donor_indices, de_mutation, de_select
+from .base import IterState, OptimizeResult, parse_bounds
+from .de import DEParams
+from .options import SolverOptions
 from .params import METHODS, PARAM_TYPES, PRESETS, resolve_params
-from .pso import PSOCParams, PSOWParams, constriction_factor, inertia_weight
-from .qa import QPSOCParams, QPSOWParams, qa_partner_indices, qa_points, qa_vertex
+from .pso import PSOCParams, PSOWParams
+from .qa import QPSOCParams, QPSOWParams
 from .solver import Solver, minimize
 
+# The operators (de_mutation, qa_points, ...) stay in their modules: armswarm.optim.de, .pso, .qa.
 __all__ = [
-    "BOUNDS_MODES", "INITS", "METHODS", "PARAM_TYPES", "PRESETS",
-    "DEParams", "IterState", "OptimizeResult", "PSOCParams", "PSOWParams", "QPSOCParams", "QPSOWParams",
-    "Solver", "constriction_factor", "de_crossover", "de_crossover_mask", "de_donor_indices", "de_mutation",
-    "de_select",
-    "inertia_weight", "latin_hypercube", "minimize", "parse_bounds", "qa_partner_indices", "qa_points",
-    "qa_vertex", "resolve_params",
+    "METHODS", "PARAM_TYPES", "PRESETS", "DEParams", "IterState", "OptimizeResult", "PSOCParams", "PSOWParams",
+    "QPSOCParams", "QPSOWParams", "Solver", "SolverOptions", "minimize", "parse_bounds", "resolve_params",
 ]

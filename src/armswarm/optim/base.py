@@ -13,14 +13,14 @@ import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
 from ..errors import InvalidInputError, UnknownChoiceError
 
 __all__ = [
-    "BOUNDS_MODES", "INITS", "IterState", "OptimizeResult", "as_generator", "evaluate",
+    "BOUNDS_MODES", "INITS", "Engine", "IterState", "OptimizeResult", "as_generator", "evaluate",
     "initial_population", "latin_hypercube", "parse_bounds", "uniform_block",
 ]
 
@@ -301,3 +301,43 @@ class OptimizeResult:
     method: str
     params: Any
     n_restarts: int = 0
+
+
+class Engine(Protocol):
+    """What :class:`~armswarm.optim.Solver` asks of a method's engine (DE, PSO, qPSO).
+
+    The solver owns the population ``X`` (S, N), its costs ``f`` (S,), the random blocks, elites and
+    restarts; an engine keeps the method's own state (PSO velocities and personal bests) and moves.
+    ``b`` is a generation's index in the current random block, ``t`` the iteration (1-based).
+    """
+
+    min_pop: ClassVar[int]  # the fewest members the method works with
+    elites_after: ClassVar[bool]  # True: elites go back after selection (DE); False: they take rows (PSO)
+    n_special: int  # rows that move by a special rule each generation (QA rows in qPSO)
+    doubles_per_iter: int  # random doubles one generation draws from the block
+
+    def set_rows(self, k: int, q: int) -> None:
+        """Tell the engine the elite count ``k`` and the special-row count ``q`` the solver uses."""
+
+    def start(self, X: np.ndarray, f: np.ndarray, rng: np.random.Generator) -> None:
+        """Set up the method's state for the initial population."""
+
+    def restart(self, X: np.ndarray, f: np.ndarray, rng: np.random.Generator) -> None:
+        """Set up the method's state again after an iterated-local-search restart."""
+
+    def refill(self, rng: np.random.Generator, n_gen: int) -> None:
+        """Draw the random numbers of the next ``n_gen`` generations."""
+
+    def propose(self, b: int, t: int, X: np.ndarray, f: np.ndarray, rows: np.ndarray | None,
+                top: np.ndarray | None) -> np.ndarray:
+        """The points to evaluate next (inside the box)."""
+
+    def accept(self, X: np.ndarray, f: np.ndarray, Xn: np.ndarray,
+               fn: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Take the evaluated points: the new population, its costs and its best cost."""
+
+    def best_point(self, X: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """A copy of the best point the method holds."""
+
+    def memory(self, X: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The population reported in a result (PSO: the personal bests)."""

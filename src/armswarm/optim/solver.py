@@ -35,15 +35,15 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterator
-from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidInputError, UnknownChoiceError
+from .. import checks
+from ..errors import InvalidInputError
 from .base import (
-    INITS,
     BoxBounds,
+    Engine,
     IterState,
     Objective,
     OptimizeResult,
@@ -53,40 +53,22 @@ from .base import (
     initial_population,
     parse_bounds,
 )
-from .de import DEEngine
-from .params import MethodParams, check_method, resolve_params
-from .pso import PSOEngine
-from .qa import QPSOEngine
+from .options import ENGINES, Callback, SolverOptions
+from .params import MethodParams
 
 __all__ = ["Solver", "minimize"]
-
-_ENGINES = {"de": DEEngine, "pso-w": PSOEngine, "pso-c": PSOEngine, "qpso-w": QPSOEngine,
-            "qpso-c": QPSOEngine}
-_MIN_POP_WHY = {"de": "a target and three distinct donors", "qpso-w": "the global best and two others for QA",
-                "qpso-c": "the global best and two others for QA", "pso-w": "one particle",
-                "pso-c": "one particle"}
 
 _MAX_BLOCK = 64  # generations per random block
 _FIRST_BLOCK = 4  # generations in the first block (then 8, 16, ... up to _MAX_BLOCK)
 _BLOCK_DOUBLES = 1 << 17  # at most ~1 MB of random doubles per block
 
 Repair = Callable[[np.ndarray, np.random.Generator], np.ndarray]
-Callback = Callable[[IterState], Any]
-
-
-def _int(value: Any, name: str, minimum: int, none_ok: bool = False) -> int | None:
-    if value is None and none_ok:
-        return None
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
-        extra = " or None" if none_ok else ""
-        raise InvalidInputError(f"{name} must be an integer >= {minimum}{extra}; got {value!r}")
-    return int(value)
 
 
 def _check_stop(max_iter: Any, target: Any) -> tuple[int, float | None]:
-    max_iter = _int(max_iter, "max_iter", 0)
+    max_iter = checks.count(max_iter, "max_iter", 0)
     if target is not None:
-        if isinstance(target, bool) or not isinstance(target, Real) or math.isnan(target):
+        if not checks.is_real(target) or math.isnan(target):
             raise InvalidInputError(f"target must be None or a number (not NaN); got {target!r}")
         target = float(target)
     return max_iter, target
@@ -104,47 +86,37 @@ class Solver:
     Constructing it evaluates the initial population (iteration 0). Then :meth:`step` runs one
     iteration, :attr:`state` describes the current one, :meth:`iterate` yields states, and
     :meth:`run` loops to a stop and returns an :class:`OptimizeResult`. The arguments are those of
-    :func:`minimize` (see there) except the stopping ones (``max_iter``, ``target``, ``callback``).
+    :func:`minimize` (see there) except ``target``: the options as keywords or as one checked
+    :class:`~armswarm.optim.options.SolverOptions` (``options=``, with keywords overriding it); an
+    unknown option name raises :class:`~armswarm.UnknownChoiceError` listing the valid ones.
     """
 
-    def __init__(self, fun: Objective, bounds: Any, method: str = "pso-c", *,
-                 seed: int | np.random.Generator | None = None, pop_size: int = 60,
-                 params: Any = None, restart_after: int | None = 50, n_elites: int = 5,
-                 repair: Repair | None = None, init: str = "uniform", x0: Any = None,
-                 bounds_mode: str = "clip", velocity_clamp: float | None = 0.5, restart_tol: float = 0.0):
+    def __init__(self, fun: Objective, bounds: Any, method: str | None = None, *,
+                 seed: int | np.random.Generator | None = None, repair: Repair | None = None,
+                 options: SolverOptions | None = None, **option_values: Any):
         t_start = time.perf_counter()
-        method = check_method(method)
-        p = resolve_params(method, params)
+        if options is None:
+            options = SolverOptions.from_options({"method": method or "pso-c", **option_values})
+        else:
+            if method is not None and method != options.method:
+                raise InvalidInputError(f"method {method!r} contradicts options.method {options.method!r}; "
+                                        "give one of them")
+            if option_values:
+                options = options.replace(**option_values)
         if not callable(fun):
             raise InvalidInputError(f"fun must be callable as fun(X) -> costs; got {type(fun).__name__}")
         if repair is not None and not callable(repair):
             raise InvalidInputError(f"repair must be None or callable as repair(X, rng) -> X; got "
                                     f"{type(repair).__name__}")
         lo, hi = parse_bounds(bounds)
-        engine_cls = _ENGINES[method]
-        S = _int(pop_size, "pop_size", 1)
-        if S < engine_cls.min_pop:
-            raise InvalidInputError(f"method {method!r} needs pop_size >= {engine_cls.min_pop} "
-                                    f"({_MIN_POP_WHY[method]}); got pop_size={S}")
-        k = _int(n_elites, "n_elites", 0)
-        if k > (S - 1) // 2:
-            raise InvalidInputError(f"n_elites must be at most (pop_size - 1) // 2 = {(S - 1) // 2} (each "
-                                    f"elite needs a row outside the elites and the best); got "
-                                    f"n_elites={k} with pop_size={S}")
-        restart_after = _int(restart_after, "restart_after", 1, none_ok=True)
+        method, p, S, k = options.method, options.params, options.pop_size, options.n_elites
+        engine_cls = ENGINES[method]
+        restart_after, init, velocity_clamp = options.restart_after, options.init, options.velocity_clamp
         self._restart_at = math.inf if restart_after is None else restart_after  # a stall this long restarts
-        if not (isinstance(restart_tol, Real) and 0.0 <= restart_tol < 1.0):
-            raise InvalidInputError(f"restart_tol must be a number in [0, 1) (a relative improvement); got "
-                                    f"{restart_tol!r}")
-        self._restart_tol = float(restart_tol)
-        if init not in INITS:
-            raise UnknownChoiceError("init", init, INITS)
-        if velocity_clamp is not None and not (isinstance(velocity_clamp, Real)
-                                               and math.isfinite(velocity_clamp) and velocity_clamp > 0):
-            raise InvalidInputError(f"velocity_clamp must be None or a finite number > 0 (a fraction of "
-                                    f"hi - lo); got {velocity_clamp!r}")
-        x0a = check_x0(x0, lo, hi, S)
+        self._restart_tol = options.restart_tol
+        x0a = check_x0(options.x0, lo, hi, S)
 
+        self.options = options
         self.method = method
         self.params: MethodParams = p
         self._fun = fun
@@ -152,8 +124,9 @@ class Solver:
         self._rng = rng = as_generator(seed)
         self._lo, self._hi, self._init = lo, hi, init
         self._size, self._k = S, k
-        self._box = box = BoxBounds(lo, hi, S, bounds_mode)
-        self._engine = engine = engine_cls(p, box, S, velocity_clamp)
+        self._box = box = BoxBounds(lo, hi, S, options.bounds_mode)
+        self._engine: Engine = engine_cls(p, box, S, velocity_clamp)
+        engine = self._engine
         self._generation = self._generation_after if engine.elites_after else self._generation_before
         q = min(engine.n_special, S - 1 - k)
         engine.set_rows(k, q)
@@ -367,21 +340,23 @@ class Solver:
     # ------------------------------------------------------------------ loops
     def iterate(self, max_iter: int) -> Iterator[IterState]:
         """Yield the current state, then step and yield until ``iteration == max_iter``."""
-        max_iter = _int(max_iter, "max_iter", 0)
+        max_iter = checks.count(max_iter, "max_iter", 0)
         yield self.state
         while self._iteration < max_iter:
             self.step()
             yield self.state
 
-    def run(self, max_iter: int = 500, target: float | None = None,
+    def run(self, max_iter: int | None = None, target: float | None = None,
             callback: Callback | None = None) -> OptimizeResult:
         """Step until ``target`` is reached, ``iteration == max_iter``, or ``callback`` returns truthy.
 
-        ``callback(state)`` sees the current state first, then every following iteration. Stopping
-        is checked after it, in that order: target, callback, ``max_iter``.
+        ``max_iter`` and ``callback`` default to the solver's options. ``callback(state)`` sees the
+        current state first, then every following iteration. Stopping is checked after it, in that
+        order: target, callback, ``max_iter``.
         """
         t_start = time.perf_counter()
-        max_iter, target = _check_stop(max_iter, target)
+        max_iter, target = _check_stop(self.options.max_iter if max_iter is None else max_iter, target)
+        callback = self.options.callback if callback is None else callback
         success, message = self._loop(max_iter, target, callback)
         self._elapsed += time.perf_counter() - t_start
         return self.result(success, message)
@@ -454,7 +429,7 @@ def minimize(fun: Objective, bounds: Any, method: str = "pso-c", *,
         An :class:`~armswarm.optim.OptimizeResult`.
     """
     _check_stop(max_iter, target)
-    solver = Solver(fun, bounds, method, seed=seed, pop_size=pop_size, params=params,
-                    restart_after=restart_after, n_elites=n_elites, repair=repair, init=init, x0=x0,
-                    bounds_mode=bounds_mode, velocity_clamp=velocity_clamp, restart_tol=restart_tol)
-    return solver.run(max_iter=max_iter, target=target, callback=callback)
+    options = SolverOptions(method, pop_size=pop_size, max_iter=max_iter, params=params, restart_after=restart_after,
+                            restart_tol=restart_tol, n_elites=n_elites, init=init, x0=x0, bounds_mode=bounds_mode,
+                            velocity_clamp=velocity_clamp, callback=callback)
+    return Solver(fun, bounds, seed=seed, repair=repair, options=options).run(target=target)

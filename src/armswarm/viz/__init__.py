@@ -22,7 +22,6 @@ from .arm import ArmDrawing  # noqa: E402
 from .camera import CameraView, frame_box  # noqa: E402
 from .plan_html import (  # noqa: E402
     plan_recorder,
-    plan_with_swarm_record,
     save_plan_html,
     trajectory_of,
     trajectory_source,
@@ -39,7 +38,7 @@ def screenshot_html(*args, **kwargs):
 
 
 __all__ = [
-    "Recorder", "save_plan_html", "plan_recorder", "plan_with_swarm_record", "trajectory_of", "trajectory_source",
+    "Recorder", "save_plan_html", "plan_recorder", "trajectory_of", "trajectory_source",
     "RecorderVisualizer", "RecordingWindow", "SetCamTarget", "ArmDrawing", "CameraView", "frame_box",
     "screenshot_html",
 ]

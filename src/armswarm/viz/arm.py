@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidInputError
-from ..robot import Robot
+from ..robot import Robot, as_robot
 from .shapes import TriMesh, as_trimesh_geometry, coal_mesh, color_int, load_mesh_file, phong, sphere_mesh
 
 LINK_COLOR = 0x4C72B0
@@ -78,9 +78,7 @@ class ArmDrawing:
 
     def __init__(self, robot: Robot, *, visuals: bool | None = None, color: Any = LINK_COLOR,
                  min_radius: float | None = None):
-        if not isinstance(robot, Robot):
-            raise InvalidInputError(f"robot must be an armswarm.Robot, got {type(robot).__name__}")
-        self.robot = robot
+        self.robot = robot = as_robot(robot)
         self.color = color_int(color)
         self.min_radius = MIN_LINK_RADIUS_PER_REACH * robot.reach if min_radius is None else float(min_radius)
         if not self.min_radius > 0:
@@ -112,11 +110,7 @@ class ArmDrawing:
             parts.append(Part(_node_name(go.name), int(go.parentJoint), go.placement.homogeneous, mesh, self.color))
         thickness = float(np.median(radii)) if radii else self.min_radius
         model = robot.model
-        chain, joint = [], model.frames[robot.tip_frame_id].parentJoint
-        while joint:
-            chain.append(joint)
-            joint = model.parents[joint]
-        for jid in reversed(chain):
+        for jid in robot.chain.joints:
             parts.append(_ball(f"joint_{_node_name(model.names[jid])}", int(jid), np.eye(4), 1.5 * thickness,
                                JOINT_COLOR))
         tip = model.frames[robot.tip_frame_id]

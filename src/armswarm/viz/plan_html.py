@@ -4,12 +4,11 @@
 :func:`trajectory_of`: ``plan.trajectory`` (``.t`` (T,) s, ``.q`` (T, nq)) when the plan has one,
 else ``plan.path`` waypoints (K, nq) timed by joint-space distance, else a straight line in joint
 space from ``plan.start`` to ``plan.q``. Ghosts: ``plan.swarm_best`` (the swarm's best
-configuration per iteration), or what :func:`plan_with_swarm_record` recorded.
+configuration per iteration, which ``plan()`` records).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +16,6 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..robot import Robot
-from ..scene import ObstacleLike
 from .recorder import Recorder
 
 # Without a trajectory, the straight joint-space line from start to goal lasts this long (s).
@@ -64,28 +62,6 @@ def trajectory_source(plan: Any) -> str:
     if path is not None and len(path) >= 2:
         return f"path of {len(path)} waypoints (untimed)"
     return "no path: straight joint-space line, not collision-checked"
-
-
-def plan_with_swarm_record(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *,
-                           callback: Callable[[Any], Any] | None = None, **kwargs: Any) -> Any:
-    """:func:`armswarm.plan` that also keeps the swarm's best configuration of every iteration.
-
-    The result's ``swarm_best`` is a list of (nq,) arrays, iteration 0 (the initial population)
-    first, unless ``plan()`` filled it itself. ``callback`` (if given) still sees every state and
-    may still stop the run.
-    """
-    from ..planner import plan as run_plan
-
-    best: list[np.ndarray] = []
-
-    def record(state: Any) -> Any:
-        best.append(np.array(state.x_best, dtype=float, copy=True))
-        return callback(state) if callback is not None else None
-
-    result = run_plan(robot, goal, obstacles, callback=record, **kwargs)
-    if not getattr(result, "swarm_best", None):
-        result.swarm_best = best
-    return result
 
 
 def _fmt(x: float) -> str:

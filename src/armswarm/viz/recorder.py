@@ -27,7 +27,7 @@ import meshcat.geometry as mg
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..robot import Robot
+from ..robot import Robot, as_robot
 from ..scene import Box, ObstacleLike, Prism, as_scene
 from .arm import LINK_COLOR, ArmDrawing
 from .camera import CameraView, camera_commands, frame_box
@@ -166,8 +166,7 @@ class Recorder:
         Visual meshes from the URDF when it has them (``visuals=None``), else collision shapes.
         The camera frames what is drawn: this arm at ``q``, and wherever a trajectory takes it.
         """
-        if not isinstance(robot, Robot):
-            raise InvalidInputError(f"robot must be an armswarm.Robot, got {type(robot).__name__}")
+        robot = as_robot(robot)
         name = self._claim(name)
         q = robot.clip(np.zeros(robot.nq)) if q is None else robot.as_batch(q, "q")[0][0]
         drawing = ArmDrawing(robot, visuals=visuals, color=color)

@@ -1,0 +1,79 @@
+"""The shared input checks: each raises :class:`~armswarm.InvalidInputError` (or
+:class:`~armswarm.UnknownChoiceError`) with a message that names the value and what is allowed.
+
+Every public entry point (``plan``, settings, sweep, batch, the CLI) checks its options with these,
+so one kind of mistake gets one wording everywhere.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from numbers import Integral, Real
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInputError, UnknownChoiceError
+
+
+def _is_bool(value: Any) -> bool:
+    return isinstance(value, (bool, np.bool_))
+
+
+def is_real(value: Any) -> bool:
+    """True for an int or float (numpy's included), never for a bool."""
+    return not _is_bool(value) and isinstance(value, (Real, np.floating, np.integer))
+
+
+def count(value: Any, what: str, minimum: int = 1, *, none_ok: bool = False) -> int | None:
+    """``value`` as an int when it is a whole number >= ``minimum`` (not a bool); None passes with ``none_ok``."""
+    if value is None and none_ok:
+        return None
+    if _is_bool(value) or not isinstance(value, (Integral, np.integer)) or value < minimum:
+        extra = " or None" if none_ok else ""
+        raise InvalidInputError(f"{what} must be an integer >= {minimum}{extra}, got {value!r}")
+    return int(value)
+
+
+def positive(value: Any, what: str, unit: str = "number", *, none_ok: bool = False) -> float | None:
+    """``value`` as a float when it is a finite real number > 0 (not a bool); None passes with ``none_ok``."""
+    if value is None and none_ok:
+        return None
+    if not is_real(value) or not (math.isfinite(value) and value > 0):
+        raise InvalidInputError(f"{what} must be a finite {unit} > 0, got {value!r}")
+    return float(value)
+
+
+def non_negative(value: Any, what: str, unit: str = "number") -> float:
+    """``value`` as a float when it is a finite real number >= 0 (not a bool)."""
+    if not is_real(value) or not (math.isfinite(value) and value >= 0):
+        raise InvalidInputError(f"{what} must be a finite {unit} >= 0, got {value!r}")
+    return float(value)
+
+
+def flag(value: Any, what: str) -> bool:
+    """``value`` when it is a bool (numpy's included)."""
+    if not _is_bool(value):
+        raise InvalidInputError(f"{what} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def choice(value: Any, what: str, choices: Iterable[str]) -> str:
+    """``value`` when it is one of ``choices``, else :class:`UnknownChoiceError` listing them."""
+    choices = tuple(choices)
+    if not isinstance(value, str) or value not in choices:
+        raise UnknownChoiceError(what, value, choices)
+    return value
+
+
+def number_text(text: str, what: str) -> float:
+    """``text`` (from a CSV cell or the command line) as a finite float; else an InvalidInputError that
+    starts with ``what`` (e.g. "c1:")."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise InvalidInputError(f"{what} {text.strip()!r} is not a number") from None
+    if not math.isfinite(value):
+        raise InvalidInputError(f"{what} {text.strip()!r} is not finite")
+    return value

@@ -1,0 +1,108 @@
+"""What the sub-commands share: exit codes, the one argument set of a planning problem (plan, sweep,
+batch), the executor arguments, and turning parsed arguments into a robot, a scene and settings."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Any
+
+from .. import checks
+from ..errors import InvalidInputError
+from ..executor import DEFAULT_CONNECT_TIMEOUT_S, Executor
+from ..library import load_robot, robot_names
+from ..optim import METHODS
+from ..robot import Robot
+from ..scenarios import scene_names
+from ..settings import PENALTIES, PlanSettings
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: a whole number >= 1."""
+    try:
+        return checks.count(int(text), "the value")
+    except (ValueError, InvalidInputError):
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+
+
+def swarm_tol_arg(text: str) -> float | str:
+    """``--swarm-tol``: ``auto``, ``tol`` or a number > 0 (see ``swarm_tol`` in :func:`armswarm.plan`)."""
+    if text in ("auto", "tol"):
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected auto, tol or a number > 0, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected auto, tol or a number > 0, got {text!r}")
+    return value
+
+
+def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, swarm_tol_default: str,
+                     swarm_tol_help: str) -> None:
+    """The arguments of a planning problem and its settings, shared by ``plan``, ``sweep`` and ``batch``."""
+    p.add_argument("--robot", default="planar5", help=f"named robot ({', '.join(robot_names())}) or a URDF path")
+    p.add_argument("--tip", help="tip frame (default: the last link of the chain)")
+    p.add_argument("--package-dir", action="append", default=[], help="folder for package:// mesh paths (repeatable)")
+    p.add_argument("--scene", default="free", help=f"named scene ({', '.join(scene_names())}) or a .toml/.json file")
+    p.add_argument("--method", default="pso-c", choices=METHODS)
+    seed_help = ("the run's seed (>= 0); each task's seed is derived from it and the task's identity"
+                 if seed_default is not None else "seed (default: fresh randomness)")
+    p.add_argument("--seed", type=int, default=seed_default, help=seed_help)
+    p.add_argument("--tol", type=float, default=None, help="goal tolerance (default: reach / 500)")
+    p.add_argument("--rot-tol", type=float, default=None, help="orientation tolerance of a pose goal (rad)")
+    p.add_argument("--penalty", default="paper", choices=PENALTIES)
+    p.add_argument("--no-polish", action="store_true", help="report the swarm's answer without local polish")
+    p.add_argument("--swarm-tol", type=swarm_tol_arg, default=swarm_tol_default, metavar="auto|tol|COST",
+                   help=swarm_tol_help)
+    p.add_argument("--pop-size", type=positive_int, default=None)
+    p.add_argument("--max-iter", type=positive_int, default=None)
+
+
+def add_executor_args(p: argparse.ArgumentParser) -> None:
+    """Where tasks run, and the output options of the commands that run many."""
+    p.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                   help="worker processes (default: all cores; 1: in this process); with --scheduler local, "
+                        "the local Dask cluster's workers")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on Dask: 'local' (start a LocalCluster) or a scheduler address such as "
+                        "tcp://host:8786 (needs pip install 'armswarm[dask]')")
+    p.add_argument("--connect-timeout", type=float, default=DEFAULT_CONNECT_TIMEOUT_S, metavar="SECONDS",
+                   help="how long to wait for the Dask scheduler (default %(default)s s)")
+    p.add_argument("--chunk-size", type=positive_int, default=1, metavar="N",
+                   help="tasks sent to a worker at once (default 1; 10-50 for tasks of a few ms, e.g. with a small "
+                        "--max-iter, especially on Dask)")
+    add_output_args(p)
+
+
+def add_output_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--progress", action="store_true", help="progress bar even when stderr is not a terminal")
+
+
+def show_progress(args: argparse.Namespace) -> bool:
+    return (not args.quiet and sys.stderr.isatty()) or args.progress
+
+
+def robot_from_args(args: argparse.Namespace) -> Robot:
+    """``--robot`` (a name or a URDF path) with ``--tip`` and ``--package-dir``."""
+    return load_robot(args.robot, tip=args.tip, package_dirs=args.package_dir or None)
+
+
+def settings_from_args(args: argparse.Namespace, **overrides: Any) -> PlanSettings:
+    """The :class:`~armswarm.settings.PlanSettings` the problem arguments ask for (unset ones keep
+    their defaults), with ``overrides`` on top."""
+    options: dict[str, Any] = {"method": args.method, "tol": args.tol, "rot_tol": args.rot_tol,
+                               "penalty": args.penalty, "polish": not args.no_polish, "swarm_tol": args.swarm_tol}
+    options.update({k: v for k, v in (("pop_size", args.pop_size), ("max_iter", args.max_iter)) if v is not None})
+    options.update(overrides)
+    return PlanSettings.from_options(**options)
+
+
+def executor_from_args(args: argparse.Namespace) -> Executor:
+    return Executor(workers=args.workers, scheduler=args.scheduler, progress=show_progress(args),
+                    connect_timeout_s=args.connect_timeout, chunk_size=args.chunk_size)

@@ -1,0 +1,20 @@
+"""From start to goal: collision-free joint-space paths and their time parameterisation.
+
+* :mod:`~armswarm.path.motion`: :class:`MotionChecker`, the fast straight-segment check and the
+  clearance certificate, bound to one collision world;
+* :mod:`~armswarm.path.rrt`: :func:`plan_path` (the straight segment, else RRT-Connect and random
+  shortcutting), :class:`PathResult`;
+* :mod:`~armswarm.path.goals`: which of several goal configurations to go to;
+* :mod:`~armswarm.path.timing`: :class:`Trajectory`, trapezoidal timing at the joint limits.
+"""
+
+from .goals import RRT_GOAL_ATTEMPTS, path_to_some_goal
+from .motion import RESOLUTION_PER_REACH, MotionChecker, motion_bound
+from .rrt import PathResult, path_length, plan_path, rrt_connect, shortcut, straight_path
+from .timing import ACCEL_PER_VELOCITY, DEFAULT_VELOCITY, Trajectory, joint_limits_for_timing
+
+__all__ = [
+    "ACCEL_PER_VELOCITY", "DEFAULT_VELOCITY", "RESOLUTION_PER_REACH", "RRT_GOAL_ATTEMPTS", "MotionChecker",
+    "PathResult", "Trajectory", "joint_limits_for_timing", "motion_bound", "path_length", "path_to_some_goal",
+    "plan_path", "rrt_connect", "shortcut", "straight_path",
+]

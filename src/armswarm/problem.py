@@ -1,0 +1,151 @@
+"""One planning problem, built once: :class:`Problem` and :func:`build_problem`.
+
+A problem binds what ``plan()`` was asked (robot, goal, obstacles, start) to how it plans
+(:class:`~armswarm.settings.PlanSettings`): the parsed :class:`~armswarm.goal.Goal`, the start
+configuration, the collision world the search runs in (the robot's convex hulls for mesh robots,
+``search_geometry``), the exact world the answer is verified in, and the swarm's hand-over cost.
+It is an immutable value, so it can be built, inspected and handed to the stages of ``plan()``:
+
+    problem = aw.build_problem(robot, goal, scene, start=q0, tol=1e-3)
+    problem.search, problem.handover, problem.goal.tol
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .collision import CollisionWorld
+from .errors import InvalidInputError
+from .goal import Goal
+from .robot import Robot, as_robot
+from .scene import ObstacleLike, Scene, as_scene
+from .settings import PAPER_SINGULARITY_BAND_DEG, PlanSettings
+
+# swarm_tol="auto": the swarm hands over to the polish at this goal cost per unit of reach
+# (5 for the paper's arm, 0.11 m for a Panda), never below the tolerances themselves.
+HANDOVER_PER_REACH = 0.1
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything one ``plan()`` call works on (module docstring).
+
+    Attributes:
+        robot: the arm as given (its exact geometry verifies the answer).
+        scene: the obstacles.
+        goal: the tip goal with its tolerances.
+        start: (nq,) the start configuration (inside the limits).
+        settings: how to plan.
+        search: the collision world the swarm, the polish and the path check (hulls or exact).
+        exact: the robot's own geometry in the scene: the independent re-check.
+        handover: the goal cost at which the swarm hands over to the polish.
+        singularity_band_rad: the paper's repair band (0: off).
+    """
+
+    robot: Robot
+    scene: Scene
+    goal: Goal
+    start: np.ndarray
+    settings: PlanSettings
+    search: CollisionWorld
+    exact: CollisionWorld
+    handover: float
+    singularity_band_rad: float
+
+    @property
+    def hands_over(self) -> bool:
+        """True when the swarm stops short of the tolerances and the polish finishes (coarse to fine)."""
+        return self.handover > self.goal.swarm_target
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(nq, 2) the joint box the swarm searches."""
+        return np.column_stack([self.robot.lower, self.robot.upper])
+
+    @property
+    def goal_distance(self) -> float:
+        """Distance from the arm's base to the goal position."""
+        return float(np.linalg.norm(self.goal.position - self.robot.base_position))
+
+    @property
+    def beyond_reach(self) -> bool:
+        return self.goal_distance > self.robot.reach
+
+
+def parse_start(robot: Robot, start: Any) -> np.ndarray:
+    """``start`` as (nq,) inside the limits; None is the zero configuration clipped to the limits."""
+    if start is None:
+        return np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
+    arr = np.asarray(start, dtype=float)
+    if arr.shape != (robot.nq,) or not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"start must be {robot.nq} finite joint values for {robot.name!r}, got {start!r}")
+    outside = np.flatnonzero((arr < robot.lower) | (arr > robot.upper))
+    if len(outside):
+        details = ", ".join(f"{robot.joint_names[i]}={arr[i]:.4g} not in [{robot.lower[i]:.4g}, {robot.upper[i]:.4g}]"
+                            for i in outside)
+        raise InvalidInputError(f"start is outside the joint limits: {details}")
+    return arr
+
+
+def handover_cost(goal: Goal, reach: float, settings: PlanSettings) -> float:
+    """The goal cost at which the swarm hands over to the polish (``swarm_tol`` in :func:`armswarm.plan`)."""
+    mode = settings.swarm_tol
+    if not isinstance(mode, str):
+        return float(mode)
+    if mode == "tol" or not settings.polish:
+        return goal.swarm_target
+    return max(goal.swarm_target, HANDOVER_PER_REACH * reach)
+
+
+def search_robot(robot: Robot, search_geometry: str) -> Robot:
+    """The robot the search checks: the exact one, or its convex hulls (``"auto"``: hulls when the
+    collision geometry has meshes). Hulls contain the meshes, so every free answer with hulls is free
+    with the meshes too."""
+    if search_geometry == "exact" or (search_geometry == "auto" and not robot.has_meshes):
+        return robot
+    return robot.convex_hulls
+
+
+def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = None,
+                  settings: PlanSettings | None = None, **options: Any) -> Problem:
+    """The :class:`Problem` of ``plan(robot, goal, obstacles, start=..., **options)``; checks every input.
+
+    Raises:
+        InvalidInputError: bad input (robot, goal, obstacles, start, options); an unknown option
+            name raises :class:`~armswarm.UnknownChoiceError` listing the valid ones.
+    """
+    robot = as_robot(robot)
+    settings = PlanSettings.from_options(settings, **options)
+    target = Goal.parse(goal, reach=robot.reach, tol=settings.tol, rot_tol=settings.rot_tol)
+    scene = as_scene(obstacles)
+    band = settings.singularity_band_deg
+    if band is None:
+        band = PAPER_SINGULARITY_BAND_DEG if robot.is_planar else 0.0
+    searcher = search_robot(robot, settings.search_geometry)
+    return Problem(
+        robot=robot, scene=scene, goal=target, start=parse_start(robot, start), settings=settings,
+        search=searcher.collision_world(scene, self_collision=settings.self_collision),
+        exact=robot.collision_world(scene, self_collision=settings.self_collision),
+        handover=handover_cost(target, robot.reach, settings), singularity_band_rad=math.radians(band),
+    )
+
+
+def infeasible_reason(problem: Problem) -> str | None:
+    """Why no search can succeed, decided before any: the base or the goal inside an obstacle; else None."""
+    for what, point in (("base", problem.robot.base_position), ("goal", problem.goal.position)):
+        inside = problem.scene.obstacles_containing(point)
+        if inside:
+            return (f"the {what} lies inside {', '.join(inside)}, so no collision-free configuration can reach "
+                    "the goal")
+    return None
+
+
+def check_start_free(problem: Problem) -> None:
+    """Raise :class:`~armswarm.InvalidInputError` naming the colliding pairs when the start collides."""
+    if problem.exact.in_collision(problem.start):
+        pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(problem.start))
+        raise InvalidInputError(f"start configuration is in collision: {pairs}")

@@ -1,0 +1,102 @@
+"""The last stage of ``plan()``: an independent re-check of the answer, its status and message, the Plan.
+
+Whatever the objective, the polish or the path planner said, the goal configuration is checked
+afresh before ``success``: its tip error by forward kinematics on the robot as given, collision on
+the robot's exact geometry (:attr:`Problem.exact <armswarm.problem.Problem.exact>`), and the joint
+limits; with a path, success also needs the path's clearance certificate.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .path import PathResult, Trajectory
+from .polish import goal_errors
+from .problem import Problem
+from .result import Plan
+from .search import SearchResult
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The independent check of one goal configuration."""
+
+    error: float
+    rotation_error: float
+    collides: bool
+    within_limits: bool
+
+    def ok(self, problem: Problem) -> bool:
+        return problem.goal.met(self.error, self.rotation_error) and not self.collides and self.within_limits
+
+
+def verify(problem: Problem, q: np.ndarray) -> Verdict:
+    """Tip errors, collision (exact geometry) and limits of ``q``, computed afresh."""
+    error, rotation_error = goal_errors(problem.robot, problem.goal, q)
+    return Verdict(error, rotation_error, bool(problem.exact.in_collision(q)), bool(problem.robot.within_limits(q)))
+
+
+def _tolerances(problem: Problem) -> str:
+    goal = problem.goal
+    return f"tol {goal.tol:.3g}" + (f", rot_tol {goal.rot_tol:.3g} rad" if goal.is_pose else "")
+
+
+def report(problem: Problem, found: SearchResult, q: np.ndarray, path_info: PathResult | None,
+           trajectory: Trajectory | None, seed: Any, started: float) -> Plan:
+    """The :class:`Plan` of a search (and its path, if one was planned), with status and message."""
+    goal, result = problem.goal, found.swarm
+    verdict = verify(problem, q)
+    goal_ok = verdict.ok(problem)
+    success = goal_ok and (trajectory is not None or not problem.settings.path)
+    error, rotation_error = verdict.error, verdict.rotation_error
+    if success:
+        how = "" if path_info is None else f"; {path_info.method} path of {len(path_info.path)} waypoints"
+        reached = f"{error:.2e}" + (f" and {rotation_error:.2e} rad" if goal.is_pose else "")
+        status, message = "converged", (f"reached the goal within {reached} ({_tolerances(problem)}) "
+                                        f"collision-free after {result.n_iter} iterations{how}")
+    elif goal_ok:
+        reason = "no path was planned" if path_info is None else path_info.message if path_info.path is None \
+            else "the path found failed the final clearance certification"
+        status, message = "no_path", f"a collision-free goal configuration was found but no path to it: {reason}"
+    elif problem.beyond_reach:
+        status, message = "unreachable", (f"the goal is {problem.goal_distance:.4g} from the base, farther than the "
+                                          f"reach {problem.robot.reach:.4g}; the closest configuration found is "
+                                          "returned")
+    elif not found.found_free:
+        status, message = "infeasible", (f"every one of the {result.n_evals} configurations tried collides; "
+                                         "the scene leaves the arm no free configuration near the goal")
+    else:
+        errors = f"error {error:.4g}" + (f" / {rotation_error:.3g} rad" if goal.is_pose else "")
+        status, message = "max_iter", (f"stopped after {result.n_iter} iterations with {errors} "
+                                       f"({_tolerances(problem)})" + (" and in collision" if verdict.collides else ""))
+    swarm_error, swarm_rotation_error = goal_errors(problem.robot, goal, found.q_swarm)
+    swarm_success = goal.met(swarm_error, swarm_rotation_error) and not problem.exact.in_collision(found.q_swarm)
+    return Plan(
+        success=success, status=status, message=message, q=q, error=error,
+        # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
+        clearance=float(problem.search.clearance(q)),
+        iterations=result.n_iter, evaluations=result.n_evals, time_s=time.perf_counter() - started,
+        history=result.history, method=problem.settings.method, goal=goal.position, tol=goal.tol,
+        start=problem.start, swarm_error=swarm_error, swarm_time_s=result.time_s, polished=found.polished,
+        rotation_error=rotation_error, goal_rotation=goal.rotation, rot_tol=goal.rot_tol,
+        swarm_q=found.q_swarm, swarm_success=bool(swarm_success), seed=seed, robot=problem.robot,
+        scene=problem.scene, swarm_population=result.population, swarm_population_cost=result.population_fun,
+        path=None if path_info is None else path_info.path, trajectory=trajectory, path_info=path_info,
+        swarm_best=found.best_per_iteration,
+    )
+
+
+def report_infeasible(problem: Problem, reason: str, seed: Any, started: float) -> Plan:
+    """A failed plan decided before any search (the start configuration is returned as ``q``)."""
+    q = problem.start
+    error, rotation_error = goal_errors(problem.robot, problem.goal, q)
+    return Plan(success=False, status="infeasible", message=reason, q=q.copy(), error=error,
+                clearance=float(problem.exact.clearance(q)), iterations=0, evaluations=0,
+                time_s=time.perf_counter() - started, history=np.empty(0), method=problem.settings.method,
+                goal=problem.goal.position, tol=problem.goal.tol, start=q, swarm_error=error, swarm_time_s=0.0,
+                polished=False, rotation_error=rotation_error, goal_rotation=problem.goal.rotation,
+                rot_tol=problem.goal.rot_tol, seed=seed, robot=problem.robot, scene=problem.scene)

@@ -1,0 +1,158 @@
+"""The outcome of :func:`armswarm.plan`: :class:`Plan`, with its summary, JSON form and flat row.
+
+:meth:`Plan.row` is the one flattening of a plan into named columns (scalars, ``q0..q{nq-1}`` for the
+goal configuration); the batch CSV, the sweep CSV and the paper benchmark pick their columns from it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .path import PathResult, Trajectory
+from .robot import Robot
+from .scene import Scene
+
+STATUSES = ("converged", "max_iter", "unreachable", "infeasible", "no_path")
+
+
+@dataclass
+class Plan:
+    """The outcome of :func:`plan`; ``success`` only after an independent re-check.
+
+    Attributes:
+        success: error <= tol, the goal configuration is collision-free and within limits, and (with
+            ``path=True``) the whole path to it is certified collision-free.
+        status: ``"converged"``, ``"max_iter"``, ``"unreachable"``, ``"infeasible"`` or ``"no_path"``.
+        message: one human sentence saying what happened.
+        q: (nq,) the goal configuration (the best found, also when not successful).
+        error: tip distance to the goal at ``q`` (the robot's length unit).
+        rotation_error, goal_rotation, rot_tol: for pose goals, the orientation error at ``q``
+            (rad), the goal orientation (3, 3) and its tolerance (0 / None for position goals).
+        clearance: minimum signed distance of ``q`` to obstacles and itself (negative = penetration),
+            on the search geometry: for mesh robots searched on convex hulls, a lower bound of the
+            exact distance (``robot.clearance(plan.q, plan.scene)`` gives the exact one).
+        iterations: the swarm's loop count: iterations until its best cost met ``swarm_tol`` (with
+            ``swarm_tol="tol"`` the paper's: until the tolerance was met).
+        evaluations: objective evaluations by the swarm (configurations).
+        time_s: wall time of the whole plan (swarm, polish, checks) in seconds.
+        history: (iterations + 1,) best cost per iteration.
+        swarm_error, swarm_time_s: error and time when the swarm stopped, before the polish
+            (with ``swarm_tol="tol"`` the paper's "average error" and "converging time").
+        swarm_q: the swarm's own answer, before the polish; swarm_success: whether it alone met
+            the tolerance collision-free (the paper's success).
+        polished: whether the polish changed ``q``.
+        path: (K, nq) waypoints from ``start`` to ``q``, every straight segment certified
+            collision-free (None when no goal configuration or no path was found, or path=False).
+        trajectory: the path timed within the joint velocity/acceleration limits (``.t``, ``.q``,
+            ``.qd``, ``.sample(dt)``); path_info: how the path was found, its lengths and time.
+        swarm_best: the swarm's best configuration after each iteration, 0 first (the HTML ghosts).
+    """
+
+    success: bool
+    status: str
+    message: str
+    q: np.ndarray
+    error: float
+    clearance: float
+    iterations: int
+    evaluations: int
+    time_s: float
+    history: np.ndarray
+    method: str
+    goal: np.ndarray
+    tol: float
+    start: np.ndarray
+    swarm_error: float
+    swarm_time_s: float
+    polished: bool
+    swarm_q: np.ndarray | None = None
+    swarm_success: bool = False
+    rotation_error: float = 0.0
+    goal_rotation: np.ndarray | None = None
+    rot_tol: float | None = None
+    seed: Any = None
+    robot: Robot | None = field(default=None, repr=False)
+    scene: Scene | None = field(default=None, repr=False)
+    swarm_population: np.ndarray | None = field(default=None, repr=False)
+    swarm_population_cost: np.ndarray | None = field(default=None, repr=False)
+    path: np.ndarray | None = field(default=None, repr=False)
+    trajectory: Trajectory | None = field(default=None, repr=False)
+    path_info: PathResult | None = field(default=None, repr=False)
+    swarm_best: list[np.ndarray] | None = field(default=None, repr=False)
+
+    def save_html(self, path: str | Path, *, swarm: bool = True) -> Path:
+        """Write one self-contained HTML animation of this plan (:func:`armswarm.viz.save_plan_html`).
+
+        ``swarm=True`` adds faint ghost arms of the swarm's best configuration per iteration.
+        """
+        from .viz import save_plan_html
+
+        return save_plan_html(self, path, swarm=swarm)
+
+    def row(self) -> dict[str, Any]:
+        """The plan as flat named columns: scalars only (``q0..q{nq-1}`` for ``q``; ``path_waypoints`` and
+        ``duration_s`` are None without a certified path), in a fixed order."""
+        out: dict[str, Any] = {
+            "success": bool(self.success), "status": self.status, "error": float(self.error),
+            "rotation_error": float(self.rotation_error), "clearance": float(self.clearance),
+            "swarm_error": float(self.swarm_error), "swarm_success": bool(self.swarm_success),
+            "polished": bool(self.polished), "iterations": int(self.iterations),
+            "evaluations": int(self.evaluations), "swarm_time_s": float(self.swarm_time_s),
+            "time_s": float(self.time_s), "method": self.method,
+            "seed": self.seed if isinstance(self.seed, (int, type(None))) else str(self.seed),
+        }
+        out.update({f"q{i}": float(v) for i, v in enumerate(self.q)})
+        out["path_waypoints"] = None if self.path is None else int(len(self.path))
+        out["duration_s"] = None if self.trajectory is None else float(self.trajectory.duration)
+        out["message"] = self.message
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (lists and plain numbers)."""
+        return {
+            "success": self.success, "status": self.status, "message": self.message,
+            "q": self.q.tolist(), "error": self.error, "clearance": _finite_or_none(self.clearance),
+            "iterations": self.iterations, "evaluations": self.evaluations, "time_s": self.time_s,
+            "swarm_error": self.swarm_error, "swarm_time_s": self.swarm_time_s, "polished": self.polished,
+            "swarm_success": self.swarm_success, "rotation_error": self.rotation_error,
+            "goal_rotation": None if self.goal_rotation is None else self.goal_rotation.tolist(),
+            "method": self.method, "goal": self.goal.tolist(), "tol": self.tol, "start": self.start.tolist(),
+            "seed": self.seed if isinstance(self.seed, (int, type(None))) else str(self.seed),
+            "path": None if self.path is None else self.path.tolist(),
+            "path_method": None if self.path_info is None else self.path_info.method,
+            "duration_s": None if self.trajectory is None else self.trajectory.duration,
+            "robot": None if self.robot is None else self.robot.name,
+            "scene": None if self.scene is None else self.scene.name,
+        }
+
+    def summary(self) -> str:
+        """A few readable lines for a terminal."""
+        deg = np.degrees(self.q)
+        robot = self.robot.name if self.robot is not None else "robot"
+        scene = (self.scene.name or f"{len(self.scene)} obstacles") if self.scene is not None else ""
+        lines = [
+            f"{'SUCCESS' if self.success else 'FAILED'} [{self.status}] {self.message}",
+            f"  robot {robot}, scene {scene}, method {self.method}, seed {self.seed}",
+            f"  goal {np.array2string(self.goal, precision=4)}   tol {self.tol:.4g}",
+            f"  error {self.error:.3e} (swarm {self.swarm_error:.4g}, "
+            f"then {'polished' if self.polished else 'no polish'})"
+            f"   clearance {self.clearance:.4g}",
+            f"  iterations {self.iterations}   evaluations {self.evaluations}"
+            f"   time {self.time_s * 1e3:.2f} ms (swarm {self.swarm_time_s * 1e3:.2f} ms)",
+            f"  q [deg] {np.array2string(deg, precision=2, suppress_small=True)}",
+        ]
+        if self.path_info is not None:
+            info = self.path_info
+            timed = f", {self.trajectory.duration:.2f} s at the joint limits" if self.trajectory is not None else ""
+            lines.append(f"  path {info.method}: {info.message}{timed}")
+        return "\n".join(lines)
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+

@@ -1,0 +1,143 @@
+"""How :func:`armswarm.plan` plans, in one frozen, checked value: :class:`PlanSettings`.
+
+Every option of ``plan()`` is a field here or in its swarm part (:class:`~armswarm.optim.SolverOptions`:
+``method``, ``pop_size``, ``max_iter``, ``params``, ...). ``plan()``, :func:`armswarm.sweep.run_sweep`,
+:func:`armswarm.batch.run_batch` and the CLI all build one with :meth:`PlanSettings.from_options`, which
+refuses an unknown name with :class:`~armswarm.UnknownChoiceError` listing the valid ones, and checks
+every value once, before anything runs. The problem itself (robot, goal, obstacles, start, seed) is not
+part of it, so one settings value serves a whole sweep or batch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from . import checks
+from .errors import InvalidInputError, UnknownChoiceError
+from .optim import SolverOptions
+
+PENALTIES = ("paper", "clearance")
+SEARCH_GEOMETRIES = ("auto", "exact", "convex")
+HANDOVER_MODES = ("auto", "tol")
+# The seed paper's singularity band (sect. 3): a joint inside (-2.5 deg, 2.5 deg) is re-randomised.
+PAPER_SINGULARITY_BAND_DEG = 2.5
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """The options of :func:`armswarm.plan` (see there for what each does), checked on construction.
+
+    Attributes:
+        swarm: the optimiser's method and options (:class:`~armswarm.optim.SolverOptions`).
+        tol, rot_tol: goal tolerances (None: ``reach / 500`` and 0.01 rad).
+        penalty: ``"paper"`` or ``"clearance"``.
+        polish: refine the swarm's answer by damped least squares.
+        singularity_band_deg: the paper's repair band (deg); None: the paper's 2.5 for planar arms,
+            off otherwise; 0: off.
+        self_collision: check non-adjacent links against each other.
+        search_geometry: ``"auto"``, ``"exact"`` or ``"convex"``.
+        swarm_tol: the goal cost at which the swarm hands over to the polish: ``"auto"``, ``"tol"``
+            (or None, the same) or a number > 0.
+        path: plan and certify a path from the start to the goal configuration.
+        path_max_iter: RRT-Connect iterations; path_time_budget_s: its wall-time safety net [s].
+    """
+
+    swarm: SolverOptions = field(default_factory=SolverOptions)
+    tol: float | None = None
+    rot_tol: float | None = None
+    penalty: str = "paper"
+    polish: bool = True
+    singularity_band_deg: float | None = None
+    self_collision: bool = True
+    search_geometry: str = "auto"
+    swarm_tol: float | str | None = "auto"
+    path: bool = True
+    path_max_iter: int = 3000
+    path_time_budget_s: float = 20.0
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if not isinstance(self.swarm, SolverOptions):
+            raise InvalidInputError(f"swarm must be an armswarm.optim.SolverOptions, got {type(self.swarm).__name__}")
+        set_(self, "tol", checks.positive(self.tol, "tol", none_ok=True))
+        set_(self, "rot_tol", checks.positive(self.rot_tol, "rot_tol", "angle (rad)", none_ok=True))
+        checks.choice(self.penalty, "penalty", PENALTIES)
+        set_(self, "polish", checks.flag(self.polish, "polish"))
+        band = self.singularity_band_deg
+        if band is not None:
+            if not (checks.is_real(band) and math.isfinite(band) and 0 <= band < 90):
+                raise InvalidInputError(f"singularity_band_deg must be None or a number of degrees in [0, 90), "
+                                        f"got {band!r}")
+            set_(self, "singularity_band_deg", float(band))
+        set_(self, "self_collision", checks.flag(self.self_collision, "self_collision"))
+        checks.choice(self.search_geometry, "search_geometry", SEARCH_GEOMETRIES)
+        mode = "tol" if self.swarm_tol is None else self.swarm_tol
+        if isinstance(mode, str):
+            checks.choice(mode, "swarm_tol", (*HANDOVER_MODES, "a number > 0"))
+        elif not (checks.is_real(mode) and math.isfinite(mode) and mode > 0):
+            raise InvalidInputError(f"swarm_tol must be 'auto', 'tol' or a finite number > 0, got {mode!r}")
+        else:
+            mode = float(mode)
+        set_(self, "swarm_tol", mode)
+        set_(self, "path", checks.flag(self.path, "path"))
+        set_(self, "path_max_iter", checks.count(self.path_max_iter, "path_max_iter", 0))
+        set_(self, "path_time_budget_s", checks.non_negative(self.path_time_budget_s, "path_time_budget_s",
+                                                             "time in seconds"))
+
+    @property
+    def method(self) -> str:
+        """The swarm's method (``swarm.method``)."""
+        return self.swarm.method
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """Every option name ``plan()`` takes: these fields (but ``swarm``) and the swarm's options."""
+        own = tuple(f.name for f in dataclasses.fields(cls) if f.name != "swarm")
+        return (*own, *SolverOptions.names())
+
+    @classmethod
+    def from_options(cls, settings: PlanSettings | None = None, /, **options: Any) -> PlanSettings:
+        """``settings`` (default: the defaults) with ``options`` changed; each name is one of :meth:`names`.
+
+        Raises:
+            UnknownChoiceError: an unknown option name (the valid ones are listed).
+            InvalidInputError: a bad value, or ``repair`` (set by ``singularity_band_deg``).
+        """
+        base = cls() if settings is None else settings
+        if not isinstance(base, PlanSettings):
+            raise InvalidInputError(f"settings must be an armswarm.PlanSettings, got {type(base).__name__}")
+        if not options:
+            return base
+        return base.replace(**options)
+
+    def replace(self, **options: Any) -> PlanSettings:
+        """A copy with some options changed, swarm options included (checked again)."""
+        if "repair" in options:
+            raise InvalidInputError("repair is set by plan() (singularity_band_deg); pass singularity_band_deg "
+                                    "instead")
+        own = {f.name for f in dataclasses.fields(self)}
+        for name in options:
+            if name not in own and name not in SolverOptions.names():
+                raise UnknownChoiceError("plan() option", name, self.names())
+        swarm = {k: v for k, v in options.items() if k in SolverOptions.names()}
+        mine = {k: v for k, v in options.items() if k not in swarm}
+        if swarm:
+            mine["swarm"] = mine.get("swarm", self.swarm).replace(**swarm)
+        return dataclasses.replace(self, **mine)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for JSON and CSV headers: every option except callables and initial points
+        (``callback``, ``x0``: their presence only)."""
+        out: dict[str, Any] = {k: getattr(self, k) for k in self.names() if k not in SolverOptions.names()}
+        for name in SolverOptions.names():
+            value = getattr(self.swarm, name)
+            if name == "params":
+                value = dataclasses.asdict(value)
+            elif name in ("callback", "x0"):
+                value = value is not None
+            out[name] = value
+        return out
+
