@@ -194,7 +194,7 @@ def test_when_rrt_finds_no_path_to_one_goal_configuration_it_tries_the_next(plan
 
     monkeypatch.setattr(goals_module, "plan_path", first_attempt_fails)
     start = np.radians([-67.1, 86.1, 85.7, 74.3, 51.4])  # behind obstacle 1: no straight segment
-    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=start, seed=0)
+    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=start, seed=0, strategy="swarm")
     assert p.success and p.path_info.method == "rrt-connect"
     assert len(goals) == 2 and np.linalg.norm(goals[0] - goals[1]) > 1e-3  # another goal configuration
     assert "(the second goal configuration tried)" in p.path_info.message

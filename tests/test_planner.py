@@ -25,7 +25,8 @@ def independently_valid(q, goal=(22.0, 22.0), tol=0.1):
 @pytest.mark.parametrize("method", METHODS)
 def test_every_method_finds_a_verified_configuration_in_the_two_obstacle_scene(planar5, method, swarm_tol):
     for seed in range(3):
-        p = aw.plan(planar5, (22, 22), aw.paper_scene(2), method=method, seed=seed, swarm_tol=swarm_tol)
+        p = aw.plan(planar5, (22, 22), aw.paper_scene(2), method=method, seed=seed, swarm_tol=swarm_tol,
+                    strategy="swarm")
         assert p.success and p.status == "converged", p.message
         assert independently_valid(p.q)
         assert p.error <= p.swarm_error
@@ -39,11 +40,11 @@ def test_every_method_finds_a_verified_configuration_in_the_two_obstacle_scene(p
 
 def test_auto_hands_over_at_a_tenth_of_the_reach_and_means_tol_without_polish(planar5):
     goal, scene = (22, 22), aw.paper_scene(2)
-    auto = aw.plan(planar5, goal, scene, seed=3, path=False)
-    coarse = aw.plan(planar5, goal, scene, seed=3, path=False, swarm_tol=0.1 * planar5.reach)
+    auto = aw.plan(planar5, goal, scene, seed=3, path=False, strategy="swarm")
+    coarse = aw.plan(planar5, goal, scene, seed=3, path=False, swarm_tol=0.1 * planar5.reach, strategy="swarm")
     np.testing.assert_array_equal(auto.q, coarse.q)
     assert auto.iterations == coarse.iterations and auto.evaluations == coarse.evaluations
-    raw = aw.plan(planar5, goal, scene, seed=3, path=False, polish=False)
+    raw = aw.plan(planar5, goal, scene, seed=3, path=False, polish=False, strategy="swarm")
     paper = aw.plan(planar5, goal, scene, seed=3, path=False, polish=False, swarm_tol="tol")
     np.testing.assert_array_equal(raw.q, paper.q)
     assert raw.swarm_success and raw.swarm_error <= 0.1  # without a polish the swarm must finish alone
@@ -51,9 +52,9 @@ def test_auto_hands_over_at_a_tenth_of_the_reach_and_means_tol_without_polish(pl
 
 
 def test_the_same_seed_gives_the_same_plan_and_other_seeds_differ(planar5):
-    a = aw.plan(planar5, (22, 22), aw.paper_scene(2), method="qpso-c", seed=7)
-    b = aw.plan(planar5, (22, 22), aw.paper_scene(2), method="qpso-c", seed=7)
-    c = aw.plan(planar5, (22, 22), aw.paper_scene(2), method="qpso-c", seed=8)
+    a = aw.plan(planar5, (22, 22), aw.paper_scene(2), method="qpso-c", seed=7, strategy="swarm")
+    b = aw.plan(planar5, (22, 22), aw.paper_scene(2), method="qpso-c", seed=7, strategy="swarm")
+    c = aw.plan(planar5, (22, 22), aw.paper_scene(2), method="qpso-c", seed=8, strategy="swarm")
     np.testing.assert_array_equal(a.q, b.q)
     assert a.iterations == b.iterations and a.evaluations == b.evaluations
     assert not np.array_equal(a.q, c.q)
@@ -61,7 +62,7 @@ def test_the_same_seed_gives_the_same_plan_and_other_seeds_differ(planar5):
 
 def test_polish_never_worsens_the_answer_nor_makes_it_collide(planar5):
     for seed in range(15):
-        raw = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=seed, polish=False, path=False)
+        raw = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=seed, polish=False, path=False, strategy="swarm")
         fine = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=seed, polish=True, path=False, swarm_tol="tol")
         np.testing.assert_array_equal(raw.q, fine.q) if not fine.polished else None
         assert fine.error <= raw.error
@@ -109,7 +110,7 @@ def test_a_corridor_that_leaves_no_free_configuration_is_reported_infeasible(pla
 
 
 def test_stopping_on_the_iteration_budget_is_reported_as_max_iter(planar5):
-    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=0, tol=1e-12, max_iter=3, polish=False)
+    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=0, tol=1e-12, max_iter=3, polish=False, strategy="swarm")
     assert not p.success and p.status == "max_iter" and p.iterations == 3
     assert "3 iterations" in p.message
 
@@ -140,10 +141,11 @@ def test_a_start_in_collision_names_the_link_and_the_obstacle(planar5):
 def test_the_singularity_band_keeps_every_evaluated_joint_out_of_it(planar5):
     band = math.radians(2.5)
     seen = []
-    aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=3, callback=lambda s: seen.append(np.abs(s.X).min()))
+    aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=3, strategy="swarm",
+            callback=lambda s: seen.append(np.abs(s.X).min()))
     assert seen and min(seen) >= band
     seen.clear()
-    aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=3, singularity_band_deg=0,
+    aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=3, singularity_band_deg=0, strategy="swarm",
             callback=lambda s: seen.append(np.abs(s.X).min()), max_iter=30, tol=1e-9)
     assert min(seen) < band  # off: joints are free to come near zero
 
@@ -166,7 +168,7 @@ def test_planar_detection_and_the_reach_scaled_default_tolerance(planar5):
 
 def test_the_smooth_clearance_penalty_also_reaches_verified_goals(planar5):
     for seed in range(3):
-        p = aw.plan(planar5, (22, 22), aw.paper_scene(2), penalty="clearance", seed=seed)
+        p = aw.plan(planar5, (22, 22), aw.paper_scene(2), penalty="clearance", seed=seed, strategy="swarm")
         assert p.success and independently_valid(p.q)
 
 
@@ -187,7 +189,8 @@ def test_swarm_fields_describe_where_the_swarm_last_stopped_after_a_resumed_run(
     monkeypatch.setattr(Solver, "run", lambda self, *a, **k: runs.append(self.iteration) or run(self, *a, **k))
     seen = []
     goal = (28.2, 39.31)
-    p = aw.plan(planar5, goal, aw.paper_scene(2), seed=0, path=False, callback=lambda s: seen.append(s.iteration))
+    p = aw.plan(planar5, goal, aw.paper_scene(2), seed=0, path=False, strategy="swarm",
+                callback=lambda s: seen.append(s.iteration))
     assert len(runs) > 1 and runs[-1] > 0  # the swarm resumed past its first hand-over
     assert p.success
     assert p.swarm_error == pytest.approx(np.linalg.norm(planar5.fk(p.swarm_q)[:2] - goal))

@@ -252,7 +252,9 @@ def run_batch(
         seed: the batch seed (>= 0); goal ``id`` is solved with ``task_seed(seed, id)``.
         settings, **options: how each goal is planned, as for :func:`armswarm.plan` (``method``, ``tol``,
             ``penalty``, ``pop_size``, ``max_iter``, ...); ``path`` (plan and certify the path from the
-            start configuration, slower) defaults to False here.
+            start configuration, slower) defaults to False here, and ``time_budget_s`` to None (a
+            goal's row depends on the seed, never on the machine's speed; the iteration budgets bound
+            the search).
         resume: keep the rows already in ``out`` and solve only the missing goals.
         overwrite: replace an existing ``out``. Without ``resume`` or ``overwrite`` an existing,
             non-empty ``out`` is an error, so a finished batch is never lost by accident.
@@ -265,7 +267,9 @@ def run_batch(
     """
     robot = as_robot(robot)
     seed = checks.count(seed, "seed", 0)
-    settings = PlanSettings.from_options(PlanSettings(path=False) if settings is None else settings, **options)
+    # no wall-time bound by default: a goal's row must not depend on the machine (resume, backends)
+    base = PlanSettings(path=False, time_budget_s=None) if settings is None else settings
+    settings = PlanSettings.from_options(base, **options)
     if resume and overwrite:
         raise InvalidInputError("resume and overwrite exclude each other: resume keeps the rows in the output, "
                                 "overwrite discards them")

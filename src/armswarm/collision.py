@@ -35,6 +35,10 @@ from .scene import Scene
 
 # Below this many configurations a second thread costs more to start than it saves (BENCHMARKS.md).
 PARALLEL_MIN_BATCH = 16
+# The free-configuration sample of a world (local solvers' seeds): this many uniform configurations
+# are drawn, from a generator of this fixed seed, so that it is the same in every process.
+FREE_SAMPLE_SIZE = 2048
+FREE_SAMPLE_SEED = 0
 
 
 def _boxes_have_volume(geometry: pin.GeometryModel) -> bool:
@@ -128,6 +132,10 @@ class ArmModel(Protocol):
     model: pin.Model
     collision_model: pin.GeometryModel
     self_pair_indices: list[tuple[int, int]]
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def fk_pose(self, Q: Any) -> np.ndarray: ...
 
     def as_batch(self, Q: Any, what: str = "Q") -> tuple[np.ndarray, bool]: ...
 
@@ -189,10 +197,30 @@ class CollisionWorld:
         self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
         self.broadphase = _boxes_have_volume(geometry)
         self._convert = robot.to_pinocchio if model.nq != model.nv else None  # continuous joints: (cos, sin)
+        self._free_samples: tuple[np.ndarray, np.ndarray] | None = None
 
     def __repr__(self) -> str:
         return (f"CollisionWorld({self.scene.name or f'{len(self.scene)} obstacles'!r}, pairs={self.n_pairs}, "
                 f"self_collision={self.self_collision}, margin={self.margin:g})")
+
+    def free_samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """(configurations (M, nq), their tip poses (M, 4, 4)): the collision-free ones among
+        :data:`FREE_SAMPLE_SIZE` uniform configurations in the joint limits, drawn once (on first use)
+        from a fixed seed, so the same in every process and for every plan.
+
+        Local IK solvers start from the samples whose tips are nearest a goal: a free configuration
+        near the goal tends to stay free on the short way there, where a random one rarely does.
+        """
+        if self._free_samples is None:
+            robot = self.robot
+            Q = np.random.default_rng(FREE_SAMPLE_SEED).uniform(robot.lower, robot.upper,
+                                                                 size=(FREE_SAMPLE_SIZE, len(robot.lower)))
+            Q = Q[~self.in_collision(Q)]
+            Q.flags.writeable = False
+            poses = robot.fk_pose(Q) if len(Q) else np.empty((0, 4, 4))
+            poses.flags.writeable = False
+            self._free_samples = (Q, poses)
+        return self._free_samples
 
     def with_margin(self, margin: float) -> CollisionWorld:
         """The same robot and scene with another security ``margin`` (the robot's cached world)."""
@@ -234,6 +262,36 @@ class CollisionWorld:
     def collides(self, q: np.ndarray) -> bool:
         """One configuration, unchecked: ``q`` must be a finite (nq,) float array inside the limits."""
         return self.collide_one(q if self._convert is None else self._convert(q[None, :])[0])
+
+    def near_pairs(self, q: np.ndarray, margin: float) -> tuple[np.ndarray, list[tuple[int, int, np.ndarray,
+                                                                                         np.ndarray, np.ndarray]]]:
+        """Unchecked, one configuration: every pair closer than ``margin`` (signed distance; negative =
+        penetration), as ``(distances (k,), [(joint 1, joint 2, point 1, point 2, normal), ...])``.
+
+        Points are the pair's nearest (or deepest) points in the world frame, point 1 on the robot
+        geometry, point 2 on the obstacle (joint 2 = 0) or on the other link; ``normal`` points from
+        geometry 1 to geometry 2, so moving point 1 along ``-normal`` increases the distance. The
+        joint placements of this configuration are left in :attr:`data` (``data.oMi``).
+        """
+        if self.n_pairs == 0:
+            return np.empty(0), []
+        q_pin = q if self._convert is None else self._convert(q[None, :])[0]
+        pin.computeDistances(self.model, self._data, self.geometry, self._gdata, q_pin)
+        objects, results = self.geometry.geometryObjects, self._gdata.distanceResults
+        distances, near = [], []
+        for k, pair in enumerate(self.geometry.collisionPairs):
+            result = results[k]
+            d = result.min_distance
+            if d < margin:
+                distances.append(d)
+                near.append((objects[pair.first].parentJoint, objects[pair.second].parentJoint,
+                             result.getNearestPoint1(), result.getNearestPoint2(), result.normal))
+        return np.array(distances), near
+
+    @property
+    def data(self) -> pin.Data:
+        """The kinematic data of the world's last query."""
+        return self._data
 
     # ----------------------------------------------------------------- Pinocchio configurations
     def _get_pool(self) -> pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager:

@@ -31,6 +31,12 @@ from .goal import Goal, rotation_angle
 from .settings import PENALTIES
 
 
+def default_collision_weight(world: CollisionWorld, goal: Goal) -> float:
+    """W: twice the largest tip error the arm can have, plus 1, so any colliding cost exceeds any free one."""
+    robot = world.robot
+    return 2.0 * (robot.reach + float(np.linalg.norm(goal.position - robot.base_position))) + 1.0
+
+
 @dataclass
 class GoalObjective:
     """Callable cost ``f(Q) -> (S,)`` for reaching ``goal`` without collision in ``world``.
@@ -53,12 +59,10 @@ class GoalObjective:
 
     def __post_init__(self) -> None:
         checks.choice(self.penalty, "penalty", PENALTIES)
-        robot = self.world.robot
-        worst_error = robot.reach + float(np.linalg.norm(self.goal.position - robot.base_position))
         if self.collision_weight is None:
-            self.collision_weight = 2.0 * worst_error + 1.0
+            self.collision_weight = default_collision_weight(self.world, self.goal)
         if self.margin is None:
-            self.margin = 0.01 * robot.reach
+            self.margin = 0.01 * self.world.robot.reach
         self.n_evals = 0
 
     def goal_error(self, Q: np.ndarray) -> np.ndarray:

@@ -20,7 +20,6 @@ import numpy as np
 from .goal import default_tol  # noqa: F401 - part of this module's API
 from .optim.base import as_generator
 from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal
-from .polish import DISTINCT_RAD, distinct_members
 from .problem import Problem, build_problem, check_start_free, infeasible_reason
 from .report import report, report_infeasible, verify
 from .result import Plan
@@ -95,17 +94,9 @@ def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator
                 ) -> tuple[np.ndarray, PathResult, Trajectory | None]:
     """A path from the start to the search's goal configuration or another of its answers, certified
     on the search geometry (hulls contain the meshes, so this covers them too) and timed."""
-    settings, swarm = problem.settings, found.swarm
-    goal_cost = max(problem.handover, problem.goal.swarm_target)
-    others = distinct_members(found.q, swarm.population, swarm.population_fun, goal_cost)
-
-    def spares() -> list[np.ndarray]:  # only needed when RRT-Connect fails: built then
-        free = np.nextafter(found.collision_weight, 0)
-        return [q for q in distinct_members(found.q, swarm.population, swarm.population_fun, free)
-                if all(np.linalg.norm(q - o) > DISTINCT_RAD for o in others)]
-
+    settings = problem.settings
     motion = MotionChecker(problem.search)
-    q, path_info = path_to_some_goal(motion, problem.goal, problem.start, found.q, others, spares, rng,
+    q, path_info = path_to_some_goal(motion, problem.goal, problem.start, found.q, found.others, found.spares, rng,
                                      refine=settings.polish, max_iter=settings.path_max_iter,
                                      budget_s=settings.path_time_budget_s)
     certified = path_info.path is not None and motion.certify(path_info.path)[0]

@@ -8,6 +8,7 @@ limits; with a path, success also needs the path's clearance certificate.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -15,8 +16,8 @@ from typing import Any
 import numpy as np
 
 from .path import PathResult, Trajectory
-from .polish import goal_errors
 from .problem import Problem
+from .refine import goal_errors
 from .result import Plan
 from .search import SearchResult
 
@@ -45,6 +46,25 @@ def _tolerances(problem: Problem) -> str:
     return f"tol {goal.tol:.3g}" + (f", rot_tol {goal.rot_tol:.3g} rad" if goal.is_pose else "")
 
 
+def _tried(problem: Problem, found: SearchResult) -> str:
+    """What the search did, in words."""
+    parts = []
+    if found.local_solves:
+        parts.append(f"{found.local_solves} local solve{'s' if found.local_solves > 1 else ''}")
+    if found.swarm is not None:
+        parts.append(f"{found.swarm.n_iter} iterations of {problem.settings.method}")
+    return " and ".join(parts) or "no search"
+
+
+def _found_how(problem: Problem, found: SearchResult) -> str:
+    if found.found_by == "start":
+        return "by a local solve from the start"
+    if found.found_by == "seeds":
+        return f"by local solves from seeds ({found.local_solves} solves)"
+    return f"after {found.swarm.n_iter} iterations" + ("" if not found.local_solves else
+                                                        f" of the swarm ({found.local_solves} local solves first)")
+
+
 def report(problem: Problem, found: SearchResult, q: np.ndarray, path_info: PathResult | None,
            trajectory: Trajectory | None, seed: Any, started: float) -> Plan:
     """The :class:`Plan` of a search (and its path, if one was planned), with status and message."""
@@ -53,38 +73,53 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, path_info: Path
     goal_ok = verdict.ok(problem)
     success = goal_ok and (trajectory is not None or not problem.settings.path)
     error, rotation_error = verdict.error, verdict.rotation_error
+    errors = f"error {error:.4g}" + (f" / {rotation_error:.3g} rad" if goal.is_pose else "")
     if success:
         how = "" if path_info is None else f"; {path_info.method} path of {len(path_info.path)} waypoints"
         reached = f"{error:.2e}" + (f" and {rotation_error:.2e} rad" if goal.is_pose else "")
         status, message = "converged", (f"reached the goal within {reached} ({_tolerances(problem)}) "
-                                        f"collision-free after {result.n_iter} iterations{how}")
+                                        f"collision-free {_found_how(problem, found)}{how}")
     elif goal_ok:
         reason = "no path was planned" if path_info is None else path_info.message if path_info.path is None \
             else "the path found failed the final clearance certification"
         status, message = "no_path", f"a collision-free goal configuration was found but no path to it: {reason}"
     elif problem.beyond_reach:
         status, message = "unreachable", (f"the goal is {problem.goal_distance:.4g} from the base, farther than the "
-                                          f"reach {problem.robot.reach:.4g}; the closest configuration found is "
-                                          "returned")
+                                          f"reach {problem.robot.reach:.4g}; the closest configuration of a local "
+                                          f"solve is returned ({errors})")
     elif not found.found_free:
-        status, message = "infeasible", (f"every one of the {result.n_evals} configurations tried collides; "
-                                         "the scene leaves the arm no free configuration near the goal")
+        status, message = "infeasible", (f"every one of the {found.evaluations} configurations tried collides "
+                                         f"({_tried(problem, found)}); the scene leaves the arm no free "
+                                         "configuration near the goal")
+    elif found.stopped_by_budget:
+        status, message = "time_budget", (
+            f"no collision-free goal configuration within the time budget of {problem.settings.time_budget_s:g} s "
+            f"({_tried(problem, found)}); the closest one found has {errors} ({_tolerances(problem)})"
+            + (" and collides" if verdict.collides else "")
+            + "; try a larger time_budget_s, a looser tol, or a start nearer the goal")
     else:
-        errors = f"error {error:.4g}" + (f" / {rotation_error:.3g} rad" if goal.is_pose else "")
-        status, message = "max_iter", (f"stopped after {result.n_iter} iterations with {errors} "
-                                       f"({_tolerances(problem)})" + (" and in collision" if verdict.collides else ""))
-    swarm_error, swarm_rotation_error = goal_errors(problem.robot, goal, found.q_swarm)
-    swarm_success = goal.met(swarm_error, swarm_rotation_error) and not problem.exact.in_collision(found.q_swarm)
+        status, message = "max_iter", (f"stopped after {_tried(problem, found)} with {errors} "
+                                       f"({_tolerances(problem)})" + (" and in collision" if verdict.collides else "")
+                                       + "; try a larger max_iter or time_budget_s, or another method")
+    if found.q_swarm is not None:
+        swarm_error, swarm_rotation_error = goal_errors(problem.robot, goal, found.q_swarm)
+        swarm_success = goal.met(swarm_error, swarm_rotation_error) and not problem.exact.in_collision(found.q_swarm)
+    else:
+        swarm_error, swarm_success = math.nan, False
+    iterations = 0 if result is None else result.n_iter
+    history = np.array([problem.goal.cost(error, rotation_error)]) if result is None else result.history
     return Plan(
         success=success, status=status, message=message, q=q, error=error,
         # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
         clearance=float(problem.search.clearance(q)),
-        iterations=result.n_iter, evaluations=result.n_evals, time_s=time.perf_counter() - started,
-        history=result.history, method=problem.settings.method, goal=goal.position, tol=goal.tol,
-        start=problem.start, swarm_error=swarm_error, swarm_time_s=result.time_s, polished=found.polished,
+        iterations=iterations, evaluations=found.evaluations, time_s=time.perf_counter() - started,
+        history=history, method=problem.settings.method, goal=goal.position, tol=goal.tol,
+        start=problem.start, swarm_error=swarm_error, swarm_time_s=0.0 if result is None else result.time_s,
+        polished=found.polished, found_by=found.found_by, local_solves=found.local_solves,
         rotation_error=rotation_error, goal_rotation=goal.rotation, rot_tol=goal.rot_tol,
         swarm_q=found.q_swarm, swarm_success=bool(swarm_success), seed=seed, robot=problem.robot,
-        scene=problem.scene, swarm_population=result.population, swarm_population_cost=result.population_fun,
+        scene=problem.scene, swarm_population=None if result is None else result.population,
+        swarm_population_cost=None if result is None else result.population_fun,
         path=None if path_info is None else path_info.path, trajectory=trajectory, path_info=path_info,
         swarm_best=found.best_per_iteration,
     )

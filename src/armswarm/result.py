@@ -17,7 +17,7 @@ from .path import PathResult, Trajectory
 from .robot import Robot
 from .scene import Scene
 
-STATUSES = ("converged", "max_iter", "unreachable", "infeasible", "no_path")
+STATUSES = ("converged", "max_iter", "time_budget", "unreachable", "infeasible", "no_path")
 
 
 @dataclass
@@ -27,7 +27,8 @@ class Plan:
     Attributes:
         success: error <= tol, the goal configuration is collision-free and within limits, and (with
             ``path=True``) the whole path to it is certified collision-free.
-        status: ``"converged"``, ``"max_iter"``, ``"unreachable"``, ``"infeasible"`` or ``"no_path"``.
+        status: ``"converged"``, ``"max_iter"``, ``"time_budget"`` (the search's time ran out),
+            ``"unreachable"``, ``"infeasible"`` or ``"no_path"``.
         message: one human sentence saying what happened.
         q: (nq,) the goal configuration (the best found, also when not successful).
         error: tip distance to the goal at ``q`` (the robot's length unit).
@@ -37,12 +38,18 @@ class Plan:
             on the search geometry: for mesh robots searched on convex hulls, a lower bound of the
             exact distance (``robot.clearance(plan.q, plan.scene)`` gives the exact one).
         iterations: the swarm's loop count: iterations until its best cost met ``swarm_tol`` (with
-            ``swarm_tol="tol"`` the paper's: until the tolerance was met).
-        evaluations: objective evaluations by the swarm (configurations).
-        time_s: wall time of the whole plan (swarm, polish, checks) in seconds.
-        history: (iterations + 1,) best cost per iteration.
+            ``swarm_tol="tol"`` the paper's: until the tolerance was met); 0 when the swarm did not run.
+        evaluations: configurations evaluated by the search (local-solver steps, collision checks,
+            the swarm's objective).
+        time_s: wall time of the whole plan (search, polish, path, checks) in seconds.
+        history: (iterations + 1,) the swarm's best cost per iteration (without a swarm: the answer's
+            goal cost).
+        found_by: how the answer was found: ``"start"`` (a local solve from the start), ``"seeds"``
+            (local solves from other seeds), ``"swarm"``, or ``""`` (no goal configuration found);
+            local_solves: the number of local solves run.
         swarm_error, swarm_time_s: error and time when the swarm stopped, before the polish
-            (with ``swarm_tol="tol"`` the paper's "average error" and "converging time").
+            (with ``swarm_tol="tol"`` the paper's "average error" and "converging time"); NaN and 0
+            when the swarm did not run.
         swarm_q: the swarm's own answer, before the polish; swarm_success: whether it alone met
             the tolerance collision-free (the paper's success).
         polished: whether the polish changed ``q``.
@@ -70,6 +77,8 @@ class Plan:
     swarm_error: float
     swarm_time_s: float
     polished: bool
+    found_by: str = "swarm"
+    local_solves: int = 0
     swarm_q: np.ndarray | None = None
     swarm_success: bool = False
     rotation_error: float = 0.0
@@ -101,6 +110,7 @@ class Plan:
             "success": bool(self.success), "status": self.status, "error": float(self.error),
             "rotation_error": float(self.rotation_error), "clearance": float(self.clearance),
             "swarm_error": float(self.swarm_error), "swarm_success": bool(self.swarm_success),
+            "found_by": self.found_by, "local_solves": int(self.local_solves),
             "polished": bool(self.polished), "iterations": int(self.iterations),
             "evaluations": int(self.evaluations), "swarm_time_s": float(self.swarm_time_s),
             "time_s": float(self.time_s), "method": self.method,
@@ -118,7 +128,8 @@ class Plan:
             "success": self.success, "status": self.status, "message": self.message,
             "q": self.q.tolist(), "error": self.error, "clearance": _finite_or_none(self.clearance),
             "iterations": self.iterations, "evaluations": self.evaluations, "time_s": self.time_s,
-            "swarm_error": self.swarm_error, "swarm_time_s": self.swarm_time_s, "polished": self.polished,
+            "swarm_error": _finite_or_none(self.swarm_error), "swarm_time_s": self.swarm_time_s,
+            "polished": self.polished, "found_by": self.found_by, "local_solves": self.local_solves,
             "swarm_success": self.swarm_success, "rotation_error": self.rotation_error,
             "goal_rotation": None if self.goal_rotation is None else self.goal_rotation.tolist(),
             "method": self.method, "goal": self.goal.tolist(), "tol": self.tol, "start": self.start.tolist(),
@@ -135,15 +146,20 @@ class Plan:
         deg = np.degrees(self.q)
         robot = self.robot.name if self.robot is not None else "robot"
         scene = (self.scene.name or f"{len(self.scene)} obstacles") if self.scene is not None else ""
+        if self.iterations or self.found_by == "swarm":
+            search = (f"  error {self.error:.3e} (swarm {self.swarm_error:.4g}, "
+                      f"then {'polished' if self.polished else 'no polish'})   clearance {self.clearance:.4g}")
+            effort = (f"  iterations {self.iterations}   evaluations {self.evaluations}"
+                      f"   time {self.time_s * 1e3:.2f} ms (swarm {self.swarm_time_s * 1e3:.2f} ms)")
+        else:
+            search = f"  error {self.error:.3e}   clearance {self.clearance:.4g}"
+            effort = (f"  local solves {self.local_solves}   evaluations {self.evaluations}"
+                      f"   time {self.time_s * 1e3:.2f} ms")
         lines = [
             f"{'SUCCESS' if self.success else 'FAILED'} [{self.status}] {self.message}",
             f"  robot {robot}, scene {scene}, method {self.method}, seed {self.seed}",
             f"  goal {np.array2string(self.goal, precision=4)}   tol {self.tol:.4g}",
-            f"  error {self.error:.3e} (swarm {self.swarm_error:.4g}, "
-            f"then {'polished' if self.polished else 'no polish'})"
-            f"   clearance {self.clearance:.4g}",
-            f"  iterations {self.iterations}   evaluations {self.evaluations}"
-            f"   time {self.time_s * 1e3:.2f} ms (swarm {self.swarm_time_s * 1e3:.2f} ms)",
+            search, effort,
             f"  q [deg] {np.array2string(deg, precision=2, suppress_small=True)}",
         ]
         if self.path_info is not None:

@@ -1,27 +1,64 @@
-"""The search stage of ``plan()``: the swarm minimises the goal objective, then the polish finishes.
+"""The search stage of ``plan()``: a verified-to-be goal configuration, under one time budget.
 
-Coarse to fine: the swarm (:class:`~armswarm.optim.Solver`) runs until its best cost is at most the
-problem's hand-over cost; the damped-least-squares polish (:mod:`armswarm.polish`) then drives the
-error far below the tolerance. When the polish cannot finish from the swarm's best (an obstacle in
-the way), the next-best distinct free members are polished; when none finishes either, the swarm
-goes on towards half its best cost, until its iteration budget.
+``strategy="auto"`` (the default) searches cheapest first:
+
+1. a local solve (Levenberg-Marquardt on the tip Jacobian, :func:`~armswarm.refine.solve_local`)
+   from the start: on easy goals this is the answer, and the one nearest the start;
+2. batches of local solves from seeds (the user's ``x0``, perturbations of the start, then uniform
+   in the joint box), all of a batch advanced together (:func:`~armswarm.refine.solve_batch`); the
+   solutions that are collision-free are kept, the preferred one (nearest the start, or with the
+   most clearance) wins;
+3. when :data:`LOCAL_SEEDS` seeds found nothing free, the swarm (``method``) takes over with the
+   time left, its population seeded with the goal configurations the local solves reached.
+
+Every answer is finished by the polish (:func:`~armswarm.refine.polish`: damped least squares that
+stays collision-free). A goal beyond the reach gets one local solve, the closest configuration, and
+no search.
+
+``strategy="swarm"`` (and ``swarm_tol="tol"``, the paper's setting) runs the swarm first, coarse to
+fine: the swarm runs until its best cost is at most the problem's hand-over cost; the polish then
+drives the error far below the tolerance. When the polish cannot finish from the swarm's best (an
+obstacle in the way), the next-best distinct free members are polished; when none finishes either,
+the swarm goes on towards half its best cost, until its iteration budget.
 """
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .objective import GoalObjective
+from .goal import rotation_angle
+from .objective import GoalObjective, default_collision_weight
 from .optim import OptimizeResult, Solver
-from .optim.base import IterState
-from .polish import goal_errors, polish, polish_runners_up
+from .optim.base import IterState, as_generator
 from .problem import Problem
+from .refine import DISTINCT_RAD, distinct_members, goal_errors, polish, polish_runners_up, solve_batch, solve_local
 
 Repair = Callable[[np.ndarray, np.random.Generator], np.ndarray]
+
+# Local solves from the world's free samples nearest the goal, first.
+NEAR_SEEDS = 16
+# Then seeds in batches of these sizes (the last one repeated), up to LOCAL_SEEDS in all, before the swarm.
+LOCAL_BATCHES = (32, 64)
+LOCAL_SEEDS = 256
+# The swarm offers this many of its best collision-free members per iteration to local solves,
+# each more than OFFER_DISTINCT_RAD (joint-space norm) from every member offered before.
+SWARM_OFFERS = 4
+OFFER_DISTINCT_RAD = 0.05
+# Seeds of the extra local solves a path asks for when it cannot reach the first goal configurations.
+SPARE_SEEDS = 64
+# A local solve has converged when its goal cost is below this fraction of the goal's tolerance cost.
+CONVERGED_PER_TOL = 0.1
+# Levenberg-Marquardt steps of a local solve from the start, and from any other seed.
+START_STEPS, SEED_STEPS = 10, 15
+# Standard deviation (rad, or length unit for prismatic joints: times the joint range) of the
+# perturbations of the start among the first seeds.
+START_SPREAD = 0.3
 
 
 def singularity_repair(lower: np.ndarray, upper: np.ndarray, band_rad: float) -> Repair:
@@ -49,26 +86,244 @@ class SearchResult:
     """What the search found.
 
     Attributes:
-        swarm: the swarm's result where it last stopped (after any resumed runs).
-        q_swarm: the swarm's own answer (before the polish).
-        q: the goal configuration after the polish (``q_swarm`` without one).
+        q: the goal configuration (after the polish); when nothing met the goal, the closest
+            collision-free configuration found, else the closest configuration.
+        found_by: ``"start"`` (the local solve from the start), ``"seeds"`` (a local solve from
+            another seed), ``"swarm"``, or ``""`` (nothing met the goal collision-free).
+        found_free: whether any collision-free configuration was found.
         polished: whether the polish changed the answer.
-        found_free: whether the swarm found any collision-free configuration.
-        collision_weight: the objective's collision weight (costs at or above it collide).
+        collision_weight: the swarm objective's collision weight (costs at or above it collide).
+        swarm: the swarm's result where it last stopped, when the swarm ran.
+        q_swarm: the swarm's own answer (before the polish), when the swarm ran.
+        local_solves: local solves run (from the start and from seeds).
+        evaluations: configurations evaluated: local-solver steps, collision checks and the swarm's.
+        stopped_by_budget: the time budget ended the search.
         best_per_iteration: the swarm's best configuration after each iteration, 0 first.
+        others: other goal configurations the search found (unpolished), for the path to choose from.
+        spares: builds more candidates (collision-free, farther from the goal) when a path needs them.
     """
 
-    swarm: OptimizeResult
-    q_swarm: np.ndarray
     q: np.ndarray
-    polished: bool
+    found_by: str
     found_free: bool
+    polished: bool
     collision_weight: float
+    swarm: OptimizeResult | None = None
+    q_swarm: np.ndarray | None = None
+    local_solves: int = 0
+    evaluations: int = 0
+    stopped_by_budget: bool = False
     best_per_iteration: list[np.ndarray] = field(default_factory=list)
+    others: list[np.ndarray] = field(default_factory=list)
+    spares: Callable[[], list[np.ndarray]] = field(default=list, repr=False)
 
 
 def search_goal_configuration(problem: Problem, seed: Any) -> SearchResult:
-    """Run the swarm and the polish on ``problem`` (module docstring), seeded by ``seed``."""
+    """Run the search of ``problem`` (module docstring), seeded by ``seed``."""
+    budget = problem.settings.time_budget_s
+    deadline = math.inf if budget is None else time.perf_counter() + budget
+    if problem.settings.local_first:
+        return _local_first(problem, as_generator(seed), deadline)
+    return _swarm_first(problem, seed, deadline)
+
+
+def _collision_weight(problem: Problem) -> float:
+    return default_collision_weight(problem.search, problem.goal)
+
+
+@dataclass
+class _Tally:
+    """What the local stage has done so far."""
+
+    solves: int = 0
+    evaluations: int = 0
+    closest: tuple[np.ndarray, float] | None = None  # the configuration nearest the goal (maybe colliding)
+
+    def saw(self, X: np.ndarray, costs: np.ndarray, steps: int) -> None:
+        self.solves += len(X)
+        self.evaluations += len(X) * steps
+        best = int(np.argmin(costs))
+        if self.closest is None or costs[best] < self.closest[1]:
+            self.closest = (np.array(X[best]), float(costs[best]))
+
+
+def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) -> SearchResult:
+    """Local solves from the start, then from batches of seeds, then the swarm (module docstring)."""
+    goal, world = problem.goal, problem.search
+    robot = world.robot
+    converged = CONVERGED_PER_TOL * goal.swarm_target
+    tally = _Tally()
+    q, cost, steps = solve_local(robot, goal, problem.start, target=converged, max_steps=START_STEPS)
+    tally.saw(q[None], np.array([cost]), steps)
+    tally.evaluations += 1
+    if cost <= converged and not world.collides(q):
+        found = _finish(problem, q, "start", tally)
+        found.spares = lambda: _more_goal_configurations(problem, rng, converged)
+        return found
+    if problem.beyond_reach:  # no configuration can do better than the stretched arm a local solve finds
+        return SearchResult(q, "", not world.collides(q), False, _collision_weight(problem), local_solves=1,
+                            evaluations=tally.evaluations)
+    for seeds in _seed_batches(problem, rng):
+        if time.perf_counter() > deadline:
+            break
+        found = _solve_seeds(problem, seeds, converged, tally, rng)
+        if found is not None:
+            return found
+    return _swarm_seeded(problem, rng, deadline, converged, tally)
+
+
+def _seed_batches(problem: Problem, rng: np.random.Generator):
+    """The local solves' seeds, batch by batch: the user's ``x0`` and the world's free samples whose
+    tips are nearest the goal; perturbations of the start and uniform seeds; then uniform seeds, up
+    to :data:`LOCAL_SEEDS` in all."""
+    robot = problem.search.robot
+    user = np.empty((0, robot.nq)) if problem.settings.swarm.x0 is None else np.atleast_2d(problem.settings.swarm.x0)
+    yield np.concatenate([user, _nearest_free_samples(problem, NEAR_SEEDS)])
+    span = np.minimum(robot.upper - robot.lower, 1.0)
+    size = LOCAL_BATCHES[0]
+    near_start = problem.start + rng.normal(size=(size // 4, robot.nq)) * START_SPREAD * span
+    yield np.concatenate([near_start, rng.uniform(robot.lower, robot.upper, size=(size - len(near_start), robot.nq))])
+    tried = size
+    for k in range(1, 10**6):
+        size = LOCAL_BATCHES[min(k, len(LOCAL_BATCHES) - 1)]
+        if tried + size > LOCAL_SEEDS:
+            return
+        tried += size
+        yield rng.uniform(robot.lower, robot.upper, size=(size, robot.nq))
+
+
+def _nearest_free_samples(problem: Problem, count: int) -> np.ndarray:
+    """The ``count`` free samples of the search world whose tips are nearest the goal (goal cost)."""
+    goal = problem.goal
+    samples, poses = problem.search.free_samples()
+    if not len(samples):
+        return np.empty((0, problem.robot.nq))
+    distance = goal.position_errors(poses[:, :3, 3])
+    if goal.is_pose:
+        distance = goal.cost(distance, rotation_angle(goal.rotation, poses[:, :3, :3]))
+    return samples[np.argsort(distance, kind="stable")[:count]]
+
+
+def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _Tally,
+                 rng: np.random.Generator, found_by: str = "seeds") -> SearchResult | None:
+    """Local solves from ``seeds``; the first pass that brings some to the goal collision-free wins
+    (the preferred of them), finished by the polish."""
+    if not len(seeds):
+        return None
+    world = problem.search
+    free_found: list[np.ndarray] = []
+    checked = [0]
+
+    def accept(X: np.ndarray) -> int | None:
+        checked[0] += len(X)
+        free = np.flatnonzero(~world.in_collision(X))
+        if not len(free):
+            return None
+        order = _preferred_order(problem, X[free])
+        free_found.extend(X[free[order[1:]]])
+        return int(free[order[0]])
+
+    X, costs, pick = solve_batch(world.robot, problem.goal, seeds, target=converged, max_steps=SEED_STEPS,
+                                 accept=accept)
+    tally.saw(X, costs, SEED_STEPS)
+    tally.evaluations += checked[0]
+    if pick is None:
+        return None
+    found = _finish(problem, X[pick], found_by, tally)
+    found.others = free_found
+    found.spares = lambda: _more_goal_configurations(problem, rng, converged)
+    return found
+
+
+def _swarm_seeded(problem: Problem, rng: np.random.Generator, deadline: float, converged: float,
+                  tally: _Tally) -> SearchResult:
+    """The swarm (``method``) on the goal objective, as a generator of seeds: after every iteration the
+    best collision-free members it has not offered yet get a local solve; the first that reaches the
+    goal collision-free wins. Stops at ``deadline`` or the swarm's ``max_iter``."""
+    settings, goal, world = problem.settings, problem.goal, problem.search
+    objective = GoalObjective(world, goal, penalty=settings.penalty)
+    band = problem.singularity_band_rad
+    repair = singularity_repair(problem.robot.lower, problem.robot.upper, band) if band else None
+    offered: list[np.ndarray] = []
+    best_per_iteration: list[np.ndarray] = []
+    outcome: list[SearchResult] = []
+    out_of_time = [False]
+    user_callback = settings.swarm.callback
+
+    def callback(state: IterState) -> bool:
+        best_per_iteration.append(np.array(state.x_best))
+        if time.perf_counter() > deadline:
+            out_of_time[0] = True
+            return True
+        order = np.argsort(state.f)
+        fresh = []
+        for i in order[: SWARM_OFFERS * 4]:
+            if state.f[i] >= objective.collision_weight or len(fresh) == SWARM_OFFERS:
+                break
+            x = state.X[i]
+            if all(np.linalg.norm(x - o) > OFFER_DISTINCT_RAD for o in offered):
+                fresh.append(np.array(x))
+        offered.extend(fresh)
+        found = _solve_seeds(problem, np.array(fresh), converged, tally, rng, "swarm") if fresh else None
+        if found is not None:
+            outcome.append(found)
+            return True
+        return bool(user_callback(state)) if user_callback is not None else False
+
+    # the free samples nearest the goal start the swarm near it (their local solves already ran)
+    nearest = _nearest_free_samples(problem, settings.swarm.pop_size // 2)
+    offered.extend(nearest[:NEAR_SEEDS])
+    options = settings.swarm.replace(x0=nearest) if len(nearest) else settings.swarm
+    solver = Solver(objective, problem.bounds, seed=rng, repair=repair, options=options)
+    result = solver.run(target=-math.inf, callback=callback)
+    tally.evaluations += int(result.n_evals)
+    if outcome:
+        found = outcome[0]
+        found.swarm, found.q_swarm, found.best_per_iteration = result, np.asarray(result.x), best_per_iteration
+        found.evaluations = tally.evaluations
+        return found
+    found_free = result.fun < objective.collision_weight
+    if found_free:  # the closest collision-free configuration, as close as the polish gets it
+        q = polish(world, goal, np.asarray(result.x))[0] if settings.polish else np.asarray(result.x)
+    else:
+        q = tally.closest[0]
+    return SearchResult(q, "", bool(found_free), found_free and settings.polish, float(objective.collision_weight),
+                        swarm=result, q_swarm=np.asarray(result.x), local_solves=tally.solves,
+                        evaluations=tally.evaluations, stopped_by_budget=out_of_time[0],
+                        best_per_iteration=best_per_iteration)
+
+
+def _more_goal_configurations(problem: Problem, rng: np.random.Generator, converged: float,
+                              seeds: int = SPARE_SEEDS) -> list[np.ndarray]:
+    """Collision-free goal configurations from another batch of local solves (uniform seeds), the
+    preferred first: candidates for a path when the first goal configurations cannot be reached."""
+    robot, world = problem.search.robot, problem.search
+    X, costs, _ = solve_batch(robot, problem.goal, rng.uniform(robot.lower, robot.upper, size=(seeds, robot.nq)),
+                              target=converged, max_steps=SEED_STEPS)
+    on_goal = X[costs <= converged]
+    free = on_goal[~world.in_collision(on_goal)] if len(on_goal) else on_goal
+    return list(free[_preferred_order(problem, free)]) if len(free) else []
+
+
+def _preferred_order(problem: Problem, free: np.ndarray) -> np.ndarray:
+    """Indices of collision-free goal configurations, the preferred first: nearest the start, or the
+    most clearance (``prefer``)."""
+    if len(free) == 1:
+        return np.zeros(1, dtype=np.intp)
+    if problem.settings.prefer == "clearance":
+        return np.argsort(-problem.search.clearance(free), kind="stable")
+    return np.argsort(np.linalg.norm(free - problem.start, axis=1), kind="stable")
+
+
+def _finish(problem: Problem, q: np.ndarray, found_by: str, tally: _Tally) -> SearchResult:
+    """A collision-free configuration on the goal, polished (it stays free)."""
+    q_fine = polish(problem.search, problem.goal, q)[0] if problem.settings.polish else q
+    return SearchResult(q_fine, found_by, True, not np.array_equal(q_fine, q), _collision_weight(problem),
+                        local_solves=tally.solves, evaluations=tally.evaluations)
+
+
+def _swarm_first(problem: Problem, seed: Any, deadline: float, x0: np.ndarray | None = None) -> SearchResult:
+    """The swarm, then the polish, coarse to fine (module docstring), until ``deadline``."""
     settings, goal, world = problem.settings, problem.goal, problem.search
     objective = GoalObjective(world, goal, penalty=settings.penalty)
     band = problem.singularity_band_rad
@@ -76,15 +331,22 @@ def search_goal_configuration(problem: Problem, seed: Any) -> SearchResult:
     best_per_iteration: list[np.ndarray] = []
     user_callback = settings.swarm.callback
     last_seen = [-1]
+    out_of_time = [False]
 
     def callback(state: IterState) -> bool:
         if state.iteration == last_seen[0]:
             return False  # a resumed run starts by showing the state its predecessor ended on
         last_seen[0] = state.iteration
         best_per_iteration.append(np.array(state.x_best))
+        if time.perf_counter() > deadline:
+            out_of_time[0] = True
+            return True
         return bool(user_callback(state)) if user_callback is not None else False
 
-    solver = Solver(objective, problem.bounds, seed=seed, repair=repair, options=settings.swarm)
+    options = settings.swarm
+    if x0 is not None:
+        options = options.replace(x0=x0[: options.pop_size])
+    solver = Solver(objective, problem.bounds, seed=seed, repair=repair, options=options)
     result = solver.run(target=problem.handover, callback=callback)
     q_best = np.asarray(result.x, dtype=float)
     found_free = result.fun < objective.collision_weight
@@ -99,11 +361,21 @@ def search_goal_configuration(problem: Problem, seed: Any) -> SearchResult:
         if q_alt is not None:
             q, polished = q_alt, True
             break
-        if solver.iteration >= settings.swarm.max_iter:
+        if solver.iteration >= settings.swarm.max_iter or out_of_time[0]:
             break
         result = solver.run(target=0.5 * result.fun, callback=callback)
         if np.array_equal(result.x, q_best):
             break
         q_best = np.asarray(result.x, dtype=float)
-    return SearchResult(result, q_best, q, polished, bool(found_free), float(objective.collision_weight),
-                        best_per_iteration)
+    met = found_free and goal.met(*goal_errors(world.robot, goal, q))
+    goal_cost = max(problem.handover, goal.swarm_target)
+    others = distinct_members(q, result.population, result.population_fun, goal_cost)
+
+    def spares() -> list[np.ndarray]:  # free members farther from the goal: only when a path needs them
+        free = np.nextafter(objective.collision_weight, 0)
+        return [m for m in distinct_members(q, result.population, result.population_fun, free)
+                if all(np.linalg.norm(m - o) > DISTINCT_RAD for o in others)]
+
+    return SearchResult(q, "swarm" if met else "", bool(found_free), polished, float(objective.collision_weight),
+                        swarm=result, q_swarm=q_best, evaluations=int(result.n_evals), stopped_by_budget=out_of_time[0],
+                        best_per_iteration=best_per_iteration, others=others, spares=spares)

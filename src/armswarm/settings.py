@@ -11,6 +11,7 @@ part of it, so one settings value serves a whole sweep or batch.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -20,6 +21,8 @@ from .errors import InvalidInputError, UnknownChoiceError
 from .optim import SolverOptions
 
 PENALTIES = ("paper", "clearance")
+STRATEGIES = ("auto", "swarm")
+PREFERENCES = ("start", "clearance")
 SEARCH_GEOMETRIES = ("auto", "exact", "convex")
 HANDOVER_MODES = ("auto", "tol")
 # The seed paper's singularity band (sect. 3): a joint inside (-2.5 deg, 2.5 deg) is re-randomised.
@@ -32,6 +35,13 @@ class PlanSettings:
 
     Attributes:
         swarm: the optimiser's method and options (:class:`~armswarm.optim.SolverOptions`).
+        strategy: ``"auto"``: local solves from the start and from seeds first, the swarm when they
+            fail; ``"swarm"``: the swarm first, then the polish (the paper's pipeline). With
+            ``swarm_tol="tol"`` (the swarm alone meets the tolerance) ``"auto"`` means ``"swarm"``.
+        time_budget_s: wall time the goal-configuration search may take [s] (None: no bound but
+            the swarm's ``max_iter``).
+        prefer: which verified goal configuration to keep when several are found: ``"start"`` (the
+            nearest to the start in joint space) or ``"clearance"`` (the farthest from obstacles).
         tol, rot_tol: goal tolerances (None: ``reach / 500`` and 0.01 rad).
         penalty: ``"paper"`` or ``"clearance"``.
         polish: refine the swarm's answer by damped least squares.
@@ -46,6 +56,9 @@ class PlanSettings:
     """
 
     swarm: SolverOptions = field(default_factory=SolverOptions)
+    strategy: str = "auto"
+    time_budget_s: float | None = 1.0
+    prefer: str = "start"
     tol: float | None = None
     rot_tol: float | None = None
     penalty: str = "paper"
@@ -62,6 +75,10 @@ class PlanSettings:
         set_ = object.__setattr__
         if not isinstance(self.swarm, SolverOptions):
             raise InvalidInputError(f"swarm must be an armswarm.optim.SolverOptions, got {type(self.swarm).__name__}")
+        checks.choice(self.strategy, "strategy", STRATEGIES)
+        set_(self, "time_budget_s", checks.positive(self.time_budget_s, "time_budget_s", "time in seconds",
+                                                    none_ok=True))
+        checks.choice(self.prefer, "prefer", PREFERENCES)
         set_(self, "tol", checks.positive(self.tol, "tol", none_ok=True))
         set_(self, "rot_tol", checks.positive(self.rot_tol, "rot_tol", "angle (rad)", none_ok=True))
         checks.choice(self.penalty, "penalty", PENALTIES)
@@ -92,6 +109,11 @@ class PlanSettings:
         """The swarm's method (``swarm.method``)."""
         return self.swarm.method
 
+    @property
+    def local_first(self) -> bool:
+        """True when local solves run before the swarm (``strategy="auto"``, unless ``swarm_tol="tol"``)."""
+        return self.strategy == "auto" and self.swarm_tol != "tol"
+
     @classmethod
     def names(cls) -> tuple[str, ...]:
         """Every option name ``plan()`` takes: these fields (but ``swarm``) and the swarm's options."""
@@ -106,12 +128,15 @@ class PlanSettings:
             UnknownChoiceError: an unknown option name (the valid ones are listed).
             InvalidInputError: a bad value, or ``repair`` (set by ``singularity_band_deg``).
         """
-        base = cls() if settings is None else settings
-        if not isinstance(base, PlanSettings):
-            raise InvalidInputError(f"settings must be an armswarm.PlanSettings, got {type(base).__name__}")
-        if not options:
-            return base
-        return base.replace(**options)
+        if settings is None:
+            try:  # a program planning many goals passes the same options every time: build them once
+                # the value's type is part of the key: True and 1 are equal, but only one is a valid flag
+                return _cached_settings(tuple((k, type(v), v) for k, v in sorted(options.items())))
+            except TypeError:  # an unhashable value (x0, a params dict, ...)
+                return cls().replace(**options)
+        if not isinstance(settings, PlanSettings):
+            raise InvalidInputError(f"settings must be an armswarm.PlanSettings, got {type(settings).__name__}")
+        return settings.replace(**options) if options else settings
 
     def replace(self, **options: Any) -> PlanSettings:
         """A copy with some options changed, swarm options included (checked again)."""
@@ -141,3 +166,8 @@ class PlanSettings:
             out[name] = value
         return out
 
+
+@functools.lru_cache(maxsize=64)
+def _cached_settings(options: tuple[tuple[str, type, Any], ...]) -> PlanSettings:
+    """:class:`PlanSettings` of hashable options (frozen, so one value can serve every call)."""
+    return PlanSettings().replace(**{name: value for name, _, value in options})

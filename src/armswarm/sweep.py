@@ -343,9 +343,10 @@ def run_sweep(
             the preset alone.
         runs: seeded runs per grid point; seed: the sweep's seed (>= 0), see the module docstring.
         settings, **options: how each run plans, as for :func:`armswarm.plan` (``tol``, ``penalty``,
-            ``pop_size``, ``max_iter``, ...); ``path`` is always False, and ``swarm_tol`` defaults to
+            ``pop_size``, ``max_iter``, ...); ``path`` is always False, ``swarm_tol`` defaults to
             ``"tol"`` (the swarm alone must meet the tolerance, as in the paper), so that the swarm's
-            success rate and loop count measure the swept parameters.
+            success rate and loop count measure the swept parameters, and ``time_budget_s`` to None
+            (rows never depend on the machine's speed).
         skip_invalid: leave out grid points the method refuses (PSO-C's c1 + c2 <= 4, ...) instead
             of raising; they are listed in ``result.skipped``.
         executor: where to run (default: this process); results do not depend on it.
@@ -358,7 +359,7 @@ def run_sweep(
     seed = checks.count(seed, "seed", 0)
     robot = as_robot(robot)
     goal_xyz = check_position(goal)
-    base = PlanSettings(swarm_tol="tol") if settings is None else settings
+    base = PlanSettings(swarm_tol="tol", time_budget_s=None) if settings is None else settings
     settings = PlanSettings.from_options(base, **options, method=method, path=False)
 
     points, skipped = valid_points(method, checked, skip_invalid=skip_invalid)

@@ -54,7 +54,7 @@ def tiny_urdf() -> str:
 def paper_plans() -> dict[int, aw.Plan]:
     """The paper's three scenes, planned once (pso-c, seed 0), with the swarm's best per iteration."""
     robot = aw.load_robot("planar5")
-    return {n: aw.plan(robot, (22, 22), aw.paper_scene(n), method="pso-c", seed=0) for n in (0, 1, 2)}
+    return {n: aw.plan(robot, (22, 22), aw.paper_scene(n), method="pso-c", seed=0, strategy="swarm") for n in (0, 1, 2)}
 
 
 @pytest.fixture(scope="session")

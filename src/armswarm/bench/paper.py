@@ -34,8 +34,8 @@ from ..library import load_robot
 from ..objective import GoalObjective
 from ..optim import METHODS
 from ..planner import plan
-from ..polish import polish
 from ..problem import build_problem
+from ..refine import polish
 from ..robot import Robot
 from ..scenarios import PAPER_GOAL, paper_scene
 from ..scene import Scene

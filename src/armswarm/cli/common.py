@@ -15,7 +15,7 @@ from ..library import load_robot, robot_names
 from ..optim import METHODS
 from ..robot import Robot
 from ..scenarios import scene_names
-from ..settings import PENALTIES, PlanSettings
+from ..settings import PENALTIES, PREFERENCES, STRATEGIES, PlanSettings
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -41,8 +41,21 @@ def swarm_tol_arg(text: str) -> float | str:
     return value
 
 
+def time_budget_arg(text: str) -> float | None:
+    """``--time-budget``: seconds > 0, or ``none`` (no wall-time bound)."""
+    if text.strip().lower() == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0 or none, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0 or none, got {text!r}")
+    return value
+
+
 def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, swarm_tol_default: str,
-                     swarm_tol_help: str) -> None:
+                     swarm_tol_help: str, time_budget_default: float | None) -> None:
     """The arguments of a planning problem and its settings, shared by ``plan``, ``sweep`` and ``batch``."""
     p.add_argument("--robot", default="planar5", help=f"named robot ({', '.join(robot_names())}) or a URDF path")
     p.add_argument("--tip", help="tip frame (default: the last link of the chain)")
@@ -58,6 +71,14 @@ def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, sw
     p.add_argument("--no-polish", action="store_true", help="report the swarm's answer without local polish")
     p.add_argument("--swarm-tol", type=swarm_tol_arg, default=swarm_tol_default, metavar="auto|tol|COST",
                    help=swarm_tol_help)
+    p.add_argument("--strategy", default="auto", choices=STRATEGIES,
+                   help="auto (default): local solves from the start and from seeds first, the swarm when they "
+                        "fail; swarm: the swarm first, then the polish (the paper's pipeline)")
+    p.add_argument("--prefer", default="start", choices=PREFERENCES,
+                   help="which goal configuration to keep: the nearest the start (default) or the most clearance")
+    budget = "none" if time_budget_default is None else f"{time_budget_default:g}"
+    p.add_argument("--time-budget", type=time_budget_arg, default=time_budget_default, metavar="SECONDS",
+                   help=f"wall time the goal-configuration search may take, or none (default {budget})")
     p.add_argument("--pop-size", type=positive_int, default=None)
     p.add_argument("--max-iter", type=positive_int, default=None)
 
@@ -97,7 +118,8 @@ def settings_from_args(args: argparse.Namespace, **overrides: Any) -> PlanSettin
     """The :class:`~armswarm.settings.PlanSettings` the problem arguments ask for (unset ones keep
     their defaults), with ``overrides`` on top."""
     options: dict[str, Any] = {"method": args.method, "tol": args.tol, "rot_tol": args.rot_tol,
-                               "penalty": args.penalty, "polish": not args.no_polish, "swarm_tol": args.swarm_tol}
+                               "penalty": args.penalty, "polish": not args.no_polish, "swarm_tol": args.swarm_tol,
+                               "strategy": args.strategy, "prefer": args.prefer, "time_budget_s": args.time_budget}
     options.update({k: v for k, v in (("pop_size", args.pop_size), ("max_iter", args.max_iter)) if v is not None})
     options.update(overrides)
     return PlanSettings.from_options(**options)

@@ -27,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="find a collision-free goal configuration",
                        description="Find a collision-free configuration that puts the tip on GOAL.")
-    add_problem_args(p, seed_default=None, swarm_tol_default="auto",
+    add_problem_args(p, seed_default=None, swarm_tol_default="auto", time_budget_default=1.0,
                      swarm_tol_help="goal cost at which the swarm hands over to the polish: auto (default, reach / "
                                     "10), tol (the swarm alone meets the tolerance, as in the paper) or a number")
     p.add_argument("--goal", type=float, nargs="+", required=True, metavar="X", help="goal position: X Y [Z]")

@@ -83,7 +83,7 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                     "--param values; write one CSV row per run, a PNG (heatmap over two swept parameters, a bar "
                     "plot over one) and print a summary per grid point. Results do not depend on --workers or "
                     "--scheduler.")
-    add_problem_args(p, seed_default=0, swarm_tol_default="tol",
+    add_problem_args(p, seed_default=0, swarm_tol_default="tol", time_budget_default=None,
                      swarm_tol_help="goal cost at which the swarm hands over to the polish (default tol: the swarm "
                                     "alone must meet the tolerance, as in the paper, so its success and loop count "
                                     "measure the parameters)")
@@ -135,7 +135,7 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                     "OUT as it finishes (id, x, y, z, success, status, error, clearance, swarm_error, iterations, "
                     "evaluations, time_s, seed, q0..q{nq-1}, path_waypoints, duration_s, message). --resume "
                     "solves only the goals not yet in OUT. Exit 0 if every goal was solved, 1 if some were not.")
-    add_problem_args(p, seed_default=0, swarm_tol_default="auto",
+    add_problem_args(p, seed_default=0, swarm_tol_default="auto", time_budget_default=None,
                      swarm_tol_help="goal cost at which the swarm hands over to the polish: auto (default, reach / "
                                     "10), tol (the swarm alone meets the tolerance, as in the paper) or a number")
     p.add_argument("--goals", required=True, help="goals CSV: header with x, y and optionally z, id")

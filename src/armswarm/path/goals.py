@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from ..goal import Goal
-from ..polish import DISTINCT_RAD, goal_errors, polish
+from ..refine import DISTINCT_RAD, goal_errors, polish
 from .motion import MotionChecker
 from .rrt import PathResult, plan_path, straight_path
 

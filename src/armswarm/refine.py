@@ -1,0 +1,300 @@
+"""Local refinement of configurations towards a goal: damped least squares on the tip Jacobian.
+
+* :func:`solve_local`: Levenberg-Marquardt from any seed towards the goal, inside the joint limits,
+  ignoring collision (a local IK solve);
+* :func:`polish`: the same from a collision-free configuration, keeping only steps that stay
+  collision-free in the world, so the result is never worse than the start and never colliding
+  when the start was free;
+* :func:`push_out`: from a configuration on the goal (tip on target) that collides, move along the
+  goal's self-motion manifold out of collision: the tip task is solved first and the signed
+  distances of the pairs in (or near) contact are raised in its null space, with their gradients
+  from coal's nearest points and normals.
+
+A step is kept only when it lowers the goal cost (Levenberg-Marquardt style damping otherwise). A
+joint stopped by its limit leaves the step (clipping alone would turn the quadratic convergence into
+a slow linear one along the limit).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import eigenpy
+import numpy as np
+import pinocchio as pin
+
+from .collision import CollisionWorld
+from .goal import Goal
+
+# The polish aims this far below the reach (1e-9 of the arm's reach).
+POLISH_TOL_PER_REACH = 1e-9
+# Two configurations closer than this (rad, joint-space norm) count as one answer.
+DISTINCT_RAD = 1e-3
+# push_out: the clearance it aims for, and the farthest any point of the arm moves in one step,
+# per unit of reach.
+PUSH_CLEARANCE_PER_REACH = 2e-3
+# Levenberg-Marquardt's first damping, per unit of reach (measured: from random seeds on a Panda,
+# 1e-2 converges in 6 steps (median) and most often).
+INITIAL_DAMPING_PER_REACH = 1e-2
+# The batched solver's smallest damping: it only needs to reach the tolerances (the polish finishes),
+# and a damping this size keeps J J^T + damping^2 I well conditioned at a joint limit or a singularity.
+BATCH_MIN_DAMPING_PER_REACH = 1e-6
+
+try:  # numpy's batched solve without its Python wrapper (half the cost for small batches)
+    from numpy.linalg._umath_linalg import solve1 as _solve
+except ImportError:  # pragma: no cover - another numpy layout
+    def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.linalg.solve(A, b[..., None])[..., 0]
+PUSH_STEP_PER_REACH = 0.02
+
+
+def goal_errors(robot: Any, goal: Goal, q: np.ndarray) -> tuple[float, float]:
+    """(position error, rotation error) of one configuration, by forward kinematics (checked input)."""
+    return goal.errors(robot.fk_pose(q))
+
+
+def _levenberg_marquardt(robot: Any, goal: Goal, q: np.ndarray, target: float, max_steps: int,
+                         collides: Callable[[np.ndarray], bool] | None, damping: float
+                         ) -> tuple[np.ndarray, float, int]:
+    """The damped-least-squares loop of :func:`solve_local` and :func:`polish`: (q, cost, steps)."""
+    q = robot.clip(q)  # validated once; the loop below uses the unchecked single-configuration calls
+    lower, upper = robot.lower, robot.upper
+    rotation, position, tip_jacobian = robot.pose_jacobian(q)
+    residual = goal.residual_at(rotation, position)
+    cost = math.sqrt(float(residual @ residual))
+    min_damping, max_damping = 1e-9 * robot.reach, 1e3 * robot.reach
+    steps = 0
+    while steps < max_steps and cost > target:
+        steps += 1
+        J = goal.jacobian_rows(tip_jacobian)
+        q_try = q + dls_step(J, residual, damping)
+        q_new = np.minimum(np.maximum(q_try, lower), upper)
+        blocked = q_new != q_try
+        if blocked.any():
+            J = J.copy()
+            J[:, blocked] = 0.0
+            q_new = np.minimum(np.maximum(q + dls_step(J, residual, damping), lower), upper)
+        rotation, position, jacobian_new = robot.pose_jacobian(q_new)
+        new_residual = goal.residual_at(rotation, position)
+        new_cost = math.sqrt(float(new_residual @ new_residual))
+        if new_cost < cost and (collides is None or not collides(q_new)):
+            q, residual, cost, tip_jacobian = q_new, new_residual, new_cost, jacobian_new
+            damping = max(damping * 0.3, min_damping)
+        else:
+            damping *= 10.0
+            if damping > max_damping:
+                break
+    return q, cost, steps
+
+
+def solve_local(robot: Any, goal: Goal, q: np.ndarray, *, target: float | None = None,
+                max_steps: int = 40) -> tuple[np.ndarray, float, int]:
+    """Levenberg-Marquardt from ``q`` towards ``goal`` inside the joint limits, ignoring collision.
+
+    Stops below ``target`` (goal-cost units: the residual's norm; default 1e-9 of the reach), after
+    ``max_steps``, or when no step lowers the cost. Returns (q, cost, steps taken).
+    """
+    target = POLISH_TOL_PER_REACH * robot.reach if target is None else target
+    return _levenberg_marquardt(robot, goal, q, target, max_steps, None, INITIAL_DAMPING_PER_REACH * robot.reach)
+
+
+def log3_batch(R: np.ndarray) -> np.ndarray:
+    """(S, 3) rotation vectors (the SO(3) log) of rotations (S, 3, 3), as ``pin.log3`` row by row."""
+    cos = np.clip(0.5 * (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1.0), -1.0, 1.0)
+    v = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
+    sin = np.linalg.norm(v, axis=1)
+    angle = np.arctan2(sin, cos)
+    # theta / sin(theta) -> 1 near 0 (series), so small rotations keep full precision
+    scale = np.where(sin > 1e-12, angle / np.maximum(sin, 1e-300), 1.0 + angle * angle / 6.0)
+    out = v * scale[:, None]
+    near_pi = cos < -0.99  # the skew part vanishes: the axis comes from the symmetric part
+    if near_pi.any():
+        for s in np.flatnonzero(near_pi):
+            out[s] = pin.log3(R[s])
+    return out
+
+
+def solve_batch(robot: Any, goal: Goal, Q: np.ndarray, *, target: float | None = None, max_steps: int = 20,
+                accept: Callable[[np.ndarray], int | None] | None = None) -> tuple[np.ndarray, np.ndarray, int | None]:
+    """:func:`solve_local` for many seeds at once (rows of ``Q``): one Levenberg-Marquardt step for
+    every seed per pass, the linear algebra batched over the seeds.
+
+    ``accept(X)`` (optional) is shown the configurations that reached ``target`` in a pass (rows of
+    ``X``, in seed order) and returns the index of one to stop at, or None to go on. Returns (Q,
+    costs, the accepted row of ``Q`` or None); each row of ``Q`` is its seed's best configuration.
+    """
+    target = POLISH_TOL_PER_REACH * robot.reach if target is None else target
+    lower, upper = robot.lower, robot.upper
+    Q = np.minimum(np.maximum(np.array(Q, dtype=float), lower), upper)
+    K, n = Q.shape
+    pose, weight = goal.is_pose, goal.rotation_weight
+    rows = 6 if pose else 3
+    J, residual = np.empty((K, rows, n)), np.empty((K, rows))
+    J_new, r_new = np.empty_like(J), np.empty_like(residual)
+    rotations = np.empty((K, 3, 3)) if pose else None
+    pose_jacobian = robot.pose_jacobian
+
+    def measure(X: np.ndarray, which: Any, J_out: np.ndarray, r_out: np.ndarray) -> np.ndarray:
+        """Fill rows ``which`` of J_out, r_out for X; return every row's cost (stale outside ``which``)."""
+        for i in which:
+            rotation, position, tip_jacobian = pose_jacobian(X[i])
+            J_out[i] = tip_jacobian[:rows]
+            r_out[i, :3] = position
+            if pose:
+                rotations[i] = goal.rotation @ rotation.T
+        r_out[which, :3] = goal.position - r_out[which, :3]
+        if pose:
+            J_out[which, 3:] *= weight
+            r_out[which, 3:] = weight * log3_batch(rotations[which])
+        return np.sqrt(np.einsum("ij,ij->i", r_out, r_out))
+
+    cost = measure(Q, np.arange(K), J, residual)
+    damping = np.full(K, INITIAL_DAMPING_PER_REACH * robot.reach)
+    min_damping, max_damping = BATCH_MIN_DAMPING_PER_REACH * robot.reach, 1e3 * robot.reach
+    eye = np.eye(rows)
+    done = cost <= target
+    if accept is not None and done.any():
+        pick = accept(Q[done])
+        if pick is not None:
+            return Q, cost, int(np.flatnonzero(done)[pick])
+    for _ in range(max_steps):
+        live = ~done & (damping <= max_damping)
+        which = np.flatnonzero(live)
+        if not len(which):
+            break
+        Q_try = Q + _dls_batch(J, residual, damping, eye)
+        Q_new = np.minimum(np.maximum(Q_try, lower), upper)
+        blocked = Q_new != Q_try
+        redo = np.flatnonzero(blocked.any(axis=1) & live)
+        if len(redo):  # joints stopped by a limit leave the step
+            Jb = J[redo] * ~blocked[redo][:, None, :]
+            Q_new[redo] = np.minimum(np.maximum(Q[redo] + _dls_batch(Jb, residual[redo], damping[redo], eye),
+                                                lower), upper)
+        c_new = measure(Q_new, which, J_new, r_new)
+        better = live & (c_new < cost)
+        np.copyto(Q, Q_new, where=better[:, None])
+        np.copyto(J, J_new, where=better[:, None, None])
+        np.copyto(residual, r_new, where=better[:, None])
+        np.copyto(cost, c_new, where=better)
+        damping = np.where(better, np.maximum(damping * 0.3, min_damping), np.where(live, damping * 10.0, damping))
+        arrived = better & (cost <= target)
+        if arrived.any():
+            done |= arrived
+            if accept is not None:
+                pick = accept(Q[arrived])
+                if pick is not None:
+                    return Q, cost, int(np.flatnonzero(arrived)[pick])
+    return Q, cost, None
+
+
+def _dls_batch(J: np.ndarray, residual: np.ndarray, damping: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """Rows of J^T (J J^T + damping^2 I)^-1 residual for a batch of (J, residual, damping)."""
+    A = J @ J.transpose(0, 2, 1)
+    A += (damping * damping)[:, None, None] * eye
+    return np.einsum("kri,kr->ki", J, _solve(A, residual))
+
+
+def polish(world: CollisionWorld, goal: Goal, q: np.ndarray, *, target: float | None = None,
+           max_steps: int = 60) -> tuple[np.ndarray, float]:
+    """Damped least squares from ``q`` towards ``goal``, inside the limits and free space of ``world``.
+
+    Stops below ``target`` (goal-cost units: the residual's norm), by default 1e-9 of the reach.
+    Returns (q, cost).
+    """
+    robot = world.robot
+    target = POLISH_TOL_PER_REACH * robot.reach if target is None else target
+    # near the goal already: a small first damping keeps the quadratic convergence
+    q, cost, _ = _levenberg_marquardt(robot, goal, q, target, max_steps, world.collides, 1e-3 * robot.reach)
+    return q, cost
+
+
+def _point_jacobians(model: pin.Model, data: pin.Data, joint: int, point: np.ndarray) -> np.ndarray:
+    """(3, nv) linear Jacobian of a point fixed to ``joint`` (world frame; 0 for the universe), after
+    ``computeJointJacobians`` on ``data``."""
+    if joint == 0:
+        return np.zeros((3, model.nv))
+    J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
+    r = point - data.oMi[joint].translation  # v_p = v_o + w x r = v_o - [r]x w
+    return J[:3] - np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]) @ J[3:]
+
+
+def push_out(world: CollisionWorld, goal: Goal, q: np.ndarray, *, clearance: float | None = None,
+             max_steps: int = 30) -> tuple[np.ndarray | None, int]:
+    """Move ``q`` (tip on the goal) along the goal's self-motion manifold until it is collision-free.
+
+    Each step solves the tip task by damped least squares and, in its null space, raises the signed
+    distance of every pair closer than ``clearance`` (default :data:`PUSH_CLEARANCE_PER_REACH` x the
+    reach) towards ``clearance``; any point of the arm moves at most :data:`PUSH_STEP_PER_REACH` x
+    the reach per step. Returns (a collision-free configuration or None, steps taken).
+    """
+    robot = world.robot
+    model, reach = robot.model, robot.reach
+    want = PUSH_CLEARANCE_PER_REACH * reach if clearance is None else clearance
+    cap = PUSH_STEP_PER_REACH * reach
+    radii, lower, upper = robot.motion_radii, robot.lower, robot.upper
+    eye = np.eye(robot.nq)
+    damping = 1e-3 * reach
+    q = np.array(q, dtype=float)
+    for step in range(1, max_steps + 1):
+        distances, near = world.near_pairs(q, want)
+        if not near:
+            return (q, step) if not world.collides(q) else (None, step)
+        data = world.data
+        pin.computeJointJacobians(model, data, q if not robot._unbounded else robot.to_pinocchio(q[None, :])[0])
+        G = np.empty((len(near), robot.nq))
+        for i, (j1, j2, p1, p2, normal) in enumerate(near):
+            G[i] = normal @ (_point_jacobians(model, data, j2, p2) - _point_jacobians(model, data, j1, p1))
+        rotation, position, tip_jacobian = robot.pose_jacobian(q)
+        J = goal.jacobian_rows(tip_jacobian)
+        residual = goal.residual_at(rotation, position)
+        A = J @ J.T
+        A.flat[::len(A) + 1] += damping * damping
+        J_pinv = J.T @ np.linalg.inv(A)
+        dq_task = J_pinv @ residual
+        N = eye - J_pinv @ J
+        dq = dq_task + N @ dls_step(G @ N, (want - distances) - G @ dq_task, damping)
+        moved = float(np.abs(dq) @ radii)
+        if moved > cap:
+            dq *= cap / moved
+        q = np.minimum(np.maximum(q + dq, lower), upper)
+    return None, max_steps
+
+
+def dls_step(J: np.ndarray, residual: np.ndarray, damping: float) -> np.ndarray:
+    """The damped least-squares step J^T (J J^T + damping^2 I)^-1 residual."""
+    A = J @ J.T
+    A.flat[::len(A) + 1] += damping * damping
+    if len(A) == 1:  # eigenpy returns a (1, 1) matrix for a 1-vector
+        return J[0] * (residual[0] / A[0, 0])
+    return J.T @ eigenpy.LDLT(A).solve(residual)  # LDLT of the small SPD matrix: 4x quicker than numpy's solve
+
+
+def distinct_members(q_best: np.ndarray, population: np.ndarray, cost: np.ndarray,
+                     threshold: float) -> list[np.ndarray]:
+    """Other answers in a population: members whose cost is within ``threshold``, more than
+    :data:`DISTINCT_RAD` from ``q_best`` and from each other, cheapest first."""
+    distinct: list[np.ndarray] = [q_best]
+    for q, c in sorted(zip(population, cost), key=lambda qc: qc[1]):
+        if c <= threshold and all(np.linalg.norm(q - d) > DISTINCT_RAD for d in distinct):
+            distinct.append(q)
+    return distinct[1:]
+
+
+def polish_runners_up(world: CollisionWorld, goal: Goal, q_best: np.ndarray, population: np.ndarray,
+                      population_cost: np.ndarray, collision_weight: float, count: int = 4) -> np.ndarray | None:
+    """Polish the ``count`` best distinct free members after ``q_best``; the first that meets the goal."""
+    order = np.argsort(population_cost)
+    tried: list[np.ndarray] = [np.asarray(q_best)]
+    for i in order:
+        if len(tried) > count or population_cost[i] >= collision_weight:
+            break
+        q = population[i]
+        if any(np.linalg.norm(q - t) <= DISTINCT_RAD for t in tried):
+            continue
+        tried.append(q)
+        q_pol, _ = polish(world, goal, q)
+        if goal.met(*goal_errors(world.robot, goal, q_pol)):
+            return q_pol
+    return None
