@@ -6,7 +6,9 @@ collision-world cache of a :class:`~armswarm.Robot`.
 
 Scene files (TOML or JSON) hold a ``name`` and a list of ``obstacles`` tables, each with a ``type``
 (``box``, ``prism``, ``sphere``, ``capsule``, ``mesh``) and that type's fields; see
-``examples/scenes/shelf.toml``. A mesh ``path`` is relative to the scene file.
+``examples/scenes/shelf.toml``. A mesh ``path`` is relative to the scene file. An optional
+``[region]`` table (``center``, ``size``) names an axis-aligned box where goal tips are meant to lie
+(the clutter benchmark's target region, :class:`Region`); it does not collide.
 """
 
 from __future__ import annotations
@@ -398,11 +400,59 @@ ObstacleLike = Union["Scene", Obstacle, Iterable[Obstacle], None]
 
 
 @dataclass(frozen=True)
+class Region:
+    """An axis-aligned box of edge lengths ``size`` centred at ``center``: where a scene's goal tips lie.
+
+    A region is metadata of a :class:`Scene` (a benchmark's target region), not an obstacle.
+    """
+
+    center: Vec3
+    size: Vec3
+
+    def __post_init__(self) -> None:
+        size = _vec3(self.size, "Region size")
+        if min(size) <= 0:
+            raise SceneError(f"Region size must be > 0 along every axis, got {size}")
+        object.__setattr__(self, "center", _vec3(self.center, "Region center"))
+        object.__setattr__(self, "size", size)
+
+    @property
+    def lo(self) -> np.ndarray:
+        return np.array(self.center) - 0.5 * np.array(self.size)
+
+    @property
+    def hi(self) -> np.ndarray:
+        return np.array(self.center) + 0.5 * np.array(self.size)
+
+    def contains(self, points: Any) -> np.ndarray | bool:
+        """True where a point (3,) or each row of (..., 3) lies in the closed box."""
+        arr = np.asarray(points, dtype=float)
+        inside = np.all((arr >= self.lo) & (arr <= self.hi), axis=-1)
+        return bool(inside) if arr.ndim == 1 else inside
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"center": list(self.center), "size": list(self.size)}
+
+    @staticmethod
+    def from_dict(data: Any) -> Region:
+        if isinstance(data, Region):
+            return data
+        if not isinstance(data, dict) or set(data) != {"center", "size"}:
+            raise SceneError(f"a scene region is a table with 'center' and 'size' (3 numbers each), got {data!r}")
+        return Region(data["center"], data["size"])
+
+
+@dataclass(frozen=True)
 class Scene:
-    """An immutable collection of obstacles; hashable, so robots can cache its collision world."""
+    """An immutable collection of obstacles; hashable, so robots can cache its collision world.
+
+    ``region`` (optional, a :class:`Region` or a ``{"center", "size"}`` mapping) is where goal tips are
+    meant to lie; like ``name`` it is metadata and takes no part in equality or hashing.
+    """
 
     obstacles: tuple[Obstacle, ...] = field(default_factory=tuple)
     name: str = field(default="", compare=False)  # equal obstacles make equal scenes, whatever the name
+    region: Region | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         obstacles = tuple(self.obstacles)
@@ -410,6 +460,8 @@ class Scene:
             if not isinstance(ob, Obstacle):
                 raise SceneError(f"a Scene holds obstacles (Box, Prism, Sphere, Capsule, Mesh), got {ob!r}")
         object.__setattr__(self, "obstacles", obstacles)
+        if self.region is not None:
+            object.__setattr__(self, "region", Region.from_dict(self.region))
         object.__setattr__(self, "_containing", {})  # point -> obstacles_containing(point)
 
     def __iter__(self) -> Iterator[Obstacle]:
@@ -457,14 +509,20 @@ class Scene:
         return names
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "obstacles": [ob.to_dict() for ob in self.obstacles]}
+        out: dict[str, Any] = {"name": self.name}
+        if self.region is not None:
+            out["region"] = self.region.to_dict()
+        out["obstacles"] = [ob.to_dict() for ob in self.obstacles]
+        return out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], base_dir: Path | None = None) -> Scene:
         obstacles = data.get("obstacles", [])
         if not isinstance(obstacles, list):
             raise SceneError(f"scene 'obstacles' must be a list of tables, got {type(obstacles).__name__}")
-        return cls(tuple(Obstacle.from_dict(ob, base_dir) for ob in obstacles), name=str(data.get("name", "")))
+        region = data.get("region")
+        return cls(tuple(Obstacle.from_dict(ob, base_dir) for ob in obstacles), name=str(data.get("name", "")),
+                   region=None if region is None else Region.from_dict(region))
 
     @classmethod
     def from_file(cls, path: str | Path) -> Scene:
@@ -485,7 +543,7 @@ class Scene:
         if not isinstance(data, dict):
             raise SceneError(f"scene file {path} must hold a table with an 'obstacles' list")
         scene = cls.from_dict(data, base_dir=path.parent)
-        return scene if scene.name else Scene(scene.obstacles, name=path.stem)
+        return scene if scene.name else Scene(scene.obstacles, name=path.stem, region=scene.region)
 
     def to_file(self, path: str | Path) -> Path:
         """Write the scene as ``.toml`` or ``.json`` (by the suffix); ``from_file`` reads it back."""
@@ -512,6 +570,10 @@ def _toml_value(value: Any) -> str:
 
 def _to_toml(data: dict[str, Any]) -> str:
     lines = [f"name = {_toml_value(data['name'])}", ""]
+    if data.get("region") is not None:
+        lines.append("[region]")
+        lines += [f"{key} = {_toml_value(val)}" for key, val in data["region"].items()]
+        lines.append("")
     for ob in data["obstacles"]:
         lines.append("[[obstacles]]")
         lines += [f"{key} = {_toml_value(val)}" for key, val in ob.items()]
