@@ -37,8 +37,19 @@ def shelf_scene() -> Scene:
     ), name="shelf")
 
 
+def _clutter(family: str) -> Scene:
+    """A clutter family's canonical scene, with its target region (armswarm.clutter; imported lazily)."""
+    from .clutter import clutter_scene
+
+    return clutter_scene(family)
+
+
 NAMED_SCENES = {"paper-0": lambda: paper_scene(0), "paper-1": lambda: paper_scene(1),
-                "paper-2": lambda: paper_scene(2), "free": lambda: Scene(name="free"), "shelf": shelf_scene}
+                "paper-2": lambda: paper_scene(2), "free": lambda: Scene(name="free"),
+                # shelf_scene() plus the clutter benchmark's target region (the same obstacles)
+                "shelf": lambda: _clutter("shelf"),
+                "enclosure": lambda: _clutter("enclosure"), "poles": lambda: _clutter("poles"),
+                "bin": lambda: _clutter("bin"), "slot": lambda: _clutter("slot")}
 
 
 def scene_names() -> list[str]:
@@ -46,7 +57,8 @@ def scene_names() -> list[str]:
 
 
 def load_scene(name_or_path: str | Path) -> Scene:
-    """A named scene (``paper-0``, ``paper-1``, ``paper-2``, ``free``) or a TOML/JSON scene file."""
+    """A named scene (``paper-0``, ``paper-1``, ``paper-2``, ``free``, ``shelf``, the clutter families
+    ``enclosure``, ``poles``, ``bin``, ``slot``) or a TOML/JSON scene file."""
     key = str(name_or_path)
     if key in NAMED_SCENES:
         return NAMED_SCENES[key]()
