@@ -247,7 +247,8 @@ class PyroboplanPeer:
 
         robot = self.robot
         model = pin.buildModelFromUrdf(str(robot.urdf_path))
-        geometry = pin.buildGeomFromUrdf(model, str(robot.urdf_path), pin.COLLISION, package_dirs=list(robot.package_dirs))
+        geometry = pin.buildGeomFromUrdf(model, str(robot.urdf_path), pin.COLLISION,
+                                         package_dirs=list(robot.package_dirs))
         locked = [j for j in model.names[1:] if j not in robot.joint_names]
         if locked:
             model, (geometry,) = pin.buildReducedModel(model, [geometry], [model.getJointId(j) for j in locked],
