@@ -121,7 +121,8 @@ def run(robot_name: str = "panda", families: Sequence[str] = FAMILIES, n_targets
                         "false_success": bool(claimed and not verdict.ok), "time_s": elapsed,
                         "error": verdict.error, "rot_error": verdict.rot_error,
                         "exact_collision": verdict.collision, "within_limits": verdict.within_limits,
-                        "evaluations": "" if evals is None else int(evals)})
+                        "evaluations": "" if evals is None else int(evals),
+                        "q": "" if q is None else " ".join(f"{x:.17g}" for x in np.asarray(q, dtype=float))})
                     bar.update(1)
                 index += 1
     bar.close()
@@ -190,17 +191,18 @@ def plot(summary: Sequence[dict], path: str | Path, title: str = "") -> None:
         big = s["family"] == "all"
         ax.scatter(s["median_ms"], s["verified_pct"], marker=markers[s["family"]], color=colors[s["system"]],
                    s=140 if big else 50, edgecolors="black" if big else "none", alpha=0.9)
-    for system in systems:
-        ax.scatter([], [], color=colors[system], marker="o", label=system)
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color=colors[system], label=system) for system in systems]
     for family in families:
-        ax.scatter([], [], color="grey", marker=markers[family], label=family + (" (black edge)" if family == "all"
-                                                                                 else ""))
+        handles.append(ax.scatter([], [], color="grey", marker=markers[family],
+                                  label=family + (" (black edge)" if family == "all" else "")))
     ax.set_xscale("log")
     ax.set_xlabel("median time per target (ms, log scale)")
     ax.set_ylabel("verified success (%)")
     ax.set_ylim(-3, 103)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, ncol=2, loc="best")
+    ax.legend(handles=handles, fontsize=8, ncol=2, loc="best")
     ax.set_title(title or "collision-free IK in clutter")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -15,7 +15,7 @@ test suite needs none of them:
   Panda's fingers) made fixed at 0 and their ``mimic`` dropped, ``package://`` meshes made absolute
   paths, and every link with several collision shapes (the Panda's fingers: 4 boxes each) or with a
   capsule (``<collision_checking><capsule>``, the bundled Kinova) given one merged triangle mesh of
-  all its shapes (trimesh).
+  all its shapes (trimesh; round shapes as slightly circumscribing polyhedra, so conservative).
 * ``pyroboplan`` (``pip install --no-deps pyroboplan`` and ``pip install plyfile``): its
   ``DifferentialIk`` with default options (200 iterations a try, damping 1e-3, step sizes 0.1-0.5)
   and 10 retries, with its own collision checking on a Pinocchio model of the robot (joints locked
@@ -42,6 +42,7 @@ import numpy as np
 from ..scene import Box, Scene, Sphere
 
 _CACHE = Path(tempfile.gettempdir()) / "armswarm-peers"
+_KLAMPT_URDF_VERSION = "2"  # part of the cache key: bump when klampt_urdf writes something else
 
 
 def _link_of(geometry_name: str) -> str:
@@ -86,14 +87,16 @@ def _collision_mesh(collision, capsule: bool, urdf_dir: Path, package_dirs):
 
     geometry = collision.find("geometry")
     shape = geometry[0]
+    # round shapes become slightly circumscribing polyhedra, so that Klamp't's collision with them is
+    # conservative (an inscribed tessellation let a Kinova link 24 um into a wall in a trial run)
     if shape.tag == "box":
         mesh = trimesh.creation.box([float(v) for v in shape.get("size").split()])
     elif shape.tag == "sphere":
-        mesh = trimesh.creation.icosphere(3, float(shape.get("radius")))
+        mesh = trimesh.creation.icosphere(3, 1.01 * float(shape.get("radius")))
     elif shape.tag == "cylinder":
         r, length = float(shape.get("radius")), float(shape.get("length"))
-        mesh = trimesh.creation.capsule(length, r, count=[24, 24]) if capsule else \
-            trimesh.creation.cylinder(r, length, sections=32)
+        mesh = trimesh.creation.capsule(length, r / math.cos(math.pi / 24) ** 2, count=[24, 24]) if capsule else \
+            trimesh.creation.cylinder(r / math.cos(math.pi / 32), length, sections=32)
     elif shape.tag == "mesh":
         mesh = trimesh.load(_resolve_mesh(shape.get("filename"), urdf_dir, package_dirs), force="mesh")
         if shape.get("scale"):
@@ -110,7 +113,7 @@ def klampt_urdf(robot, cache_dir: str | Path = _CACHE) -> tuple[Path, list[str]]
     import trimesh
 
     text = Path(robot.urdf_path).read_text()
-    key = hashlib.sha1((text + repr(robot.joint_names)).encode()).hexdigest()[:12]
+    key = hashlib.sha1((text + repr(robot.joint_names) + _KLAMPT_URDF_VERSION).encode()).hexdigest()[:12]
     out_dir = Path(cache_dir) / f"klampt-{robot.name}-{key}"
     out = out_dir / "robot.urdf"
     root = ET.fromstring(text)
