@@ -37,7 +37,7 @@ from .scene import Scene
 PARALLEL_MIN_BATCH = 16
 # The free-configuration sample of a world (local solvers' seeds): this many uniform configurations
 # are drawn, from a generator of this fixed seed, so that it is the same in every process.
-FREE_SAMPLE_SIZE = 2048
+FREE_SAMPLE_SIZE = 1024
 FREE_SAMPLE_SEED = 0
 
 

@@ -31,6 +31,15 @@ from .goal import Goal, rotation_angle
 from .settings import PENALTIES
 
 
+def goal_cost(world: CollisionWorld, goal: Goal, Q: np.ndarray) -> np.ndarray:
+    """(S,) the goal cost of configurations: tip error, or weighted pose error for pose goals."""
+    robot = world.robot
+    if not goal.is_pose:
+        return goal.position_errors(robot.fk(Q))
+    poses = robot.fk_pose(Q)
+    return goal.cost(goal.position_errors(poses[:, :3, 3]), rotation_angle(goal.rotation, poses[:, :3, :3]))
+
+
 def default_collision_weight(world: CollisionWorld, goal: Goal) -> float:
     """W: twice the largest tip error the arm can have, plus 1, so any colliding cost exceeds any free one."""
     robot = world.robot
@@ -67,11 +76,7 @@ class GoalObjective:
 
     def goal_error(self, Q: np.ndarray) -> np.ndarray:
         """(S,) the goal part of the cost: tip error, or weighted pose error for pose goals."""
-        goal, robot = self.goal, self.world.robot
-        if not goal.is_pose:
-            return goal.position_errors(robot.fk(Q))
-        poses = robot.fk_pose(Q)
-        return goal.cost(goal.position_errors(poses[:, :3, 3]), rotation_angle(goal.rotation, poses[:, :3, :3]))
+        return goal_cost(self.world, self.goal, Q)
 
     def __call__(self, Q: np.ndarray) -> np.ndarray:
         self.n_evals += len(Q)
@@ -81,3 +86,27 @@ class GoalObjective:
         clearance = self.world.clearance(Q)
         return (error + self.collision_weight * (clearance <= 0)
                 + self.gain * np.maximum(0.0, self.margin - clearance))
+
+
+@dataclass
+class ManifoldObjective:
+    """Cost of configurations that a projection has brought (near) onto the goal: ``gain * goal error
+    + max(0, margin - clearance)``, for the swarm that searches the goal's self-motion manifold.
+
+    On the manifold the goal error is ~0 and the cost is the penetration (or the shortfall of
+    clearance below ``margin``): a colliding member still says how deep it is in, so the swarm
+    moves towards the free part of the manifold. ``gain`` (per length unit) keeps members off the
+    goal costlier than any shallow contact. ``n_evals`` counts configurations evaluated.
+    """
+
+    world: CollisionWorld
+    goal: Goal
+    margin: float
+    gain: float = 10.0
+
+    def __post_init__(self) -> None:
+        self.n_evals = 0
+
+    def __call__(self, Q: np.ndarray) -> np.ndarray:
+        self.n_evals += len(Q)
+        return self.gain * goal_cost(self.world, self.goal, Q) + np.maximum(0.0, self.margin - self.world.clearance(Q))

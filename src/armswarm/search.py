@@ -33,23 +33,37 @@ from typing import Any
 import numpy as np
 
 from .goal import rotation_angle
-from .objective import GoalObjective, default_collision_weight
+from .objective import GoalObjective, ManifoldObjective, default_collision_weight, goal_cost
 from .optim import OptimizeResult, Solver
 from .optim.base import IterState, as_generator
 from .problem import Problem
-from .refine import DISTINCT_RAD, distinct_members, goal_errors, polish, polish_runners_up, solve_batch, solve_local
+from .refine import (
+    DISTINCT_RAD,
+    PUSH_CLEARANCE_PER_REACH,
+    distinct_members,
+    goal_errors,
+    polish,
+    polish_runners_up,
+    solve_batch,
+    solve_local,
+)
 
 Repair = Callable[[np.ndarray, np.random.Generator], np.ndarray]
 
 # Local solves from the world's free samples nearest the goal, first.
 NEAR_SEEDS = 16
-# Then seeds in batches of these sizes (the last one repeated), up to LOCAL_SEEDS in all, before the swarm.
+# Then seeds in batches of these sizes (the last one repeated), up to LOCAL_SEEDS in all, before the swarm;
+# when the swarm ends without an answer, up to LATE_SEEDS more uniform seeds.
 LOCAL_BATCHES = (32, 64)
-LOCAL_SEEDS = 256
-# The swarm offers this many of its best collision-free members per iteration to local solves,
-# each more than OFFER_DISTINCT_RAD (joint-space norm) from every member offered before.
-SWARM_OFFERS = 4
-OFFER_DISTINCT_RAD = 0.05
+LOCAL_SEEDS = 48
+LATE_SEEDS = 1024
+# One round of the last stage: this many swarm iterations, then this many uniform seeds.
+ROUND_ITERATIONS = 100
+ROUND_SEEDS = 256
+# The swarm on the goal's self-motion manifold: members, and the Levenberg-Marquardt steps that bring
+# each member onto the goal before it is evaluated.
+MANIFOLD_POP_SIZE = 16
+PROJECTION_STEPS = 4
 # Seeds of the extra local solves a path asks for when it cannot reach the first goal configurations.
 SPARE_SEEDS = 64
 # A local solve has converged when its goal cost is below this fraction of the goal's tolerance cost.
@@ -138,6 +152,7 @@ class _Tally:
     solves: int = 0
     evaluations: int = 0
     closest: tuple[np.ndarray, float] | None = None  # the configuration nearest the goal (maybe colliding)
+    closest_free: tuple[np.ndarray, float] | None = None  # the collision-free one nearest the goal
 
     def saw(self, X: np.ndarray, costs: np.ndarray, steps: int) -> None:
         self.solves += len(X)
@@ -163,13 +178,41 @@ def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) ->
     if problem.beyond_reach:  # no configuration can do better than the stretched arm a local solve finds
         return SearchResult(q, "", not world.collides(q), False, _collision_weight(problem), local_solves=1,
                             evaluations=tally.evaluations)
+    nearest = _nearest_free_samples(problem, 1)
+    if len(nearest):
+        tally.closest_free = (nearest[0], float(goal_cost(world, goal, nearest)[0]))
     for seeds in _seed_batches(problem, rng):
         if time.perf_counter() > deadline:
             break
         found = _solve_seeds(problem, seeds, converged, tally, rng)
         if found is not None:
             return found
-    return _swarm_seeded(problem, rng, deadline, converged, tally)
+    # rounds of the swarm on the manifold and of more uniform seeds, until an answer, the deadline,
+    # or both budgets (the swarm's max_iter in all, LATE_SEEDS) are spent
+    iterations_left, seeds_left = problem.settings.swarm.max_iter, LATE_SEEDS
+    found = None
+    while time.perf_counter() <= deadline and (iterations_left > 0 or seeds_left > 0):
+        if iterations_left > 0:
+            found = _swarm_on_manifold(problem, rng, deadline, converged, tally, min(ROUND_ITERATIONS, iterations_left))
+            iterations_left -= found.swarm.n_iter if found.swarm is not None else iterations_left
+            if found.found_by:
+                return found
+        for _ in range(min(seeds_left, ROUND_SEEDS) // LOCAL_BATCHES[-1]):
+            if time.perf_counter() > deadline:
+                break
+            seeds_left -= LOCAL_BATCHES[-1]
+            late = _solve_seeds(problem, rng.uniform(robot.lower, robot.upper, size=(LOCAL_BATCHES[-1], robot.nq)),
+                                converged, tally, rng)
+            if late is not None:
+                if found is not None:
+                    late.swarm, late.best_per_iteration = found.swarm, found.best_per_iteration
+                return late
+        seeds_left = min(seeds_left, LATE_SEEDS) if seeds_left >= LOCAL_BATCHES[-1] else 0
+    if found is None:  # out of time before the swarm ran: the closest configurations seen
+        found = _unfinished(problem, tally, None, [], out_of_time=True)
+    found.stopped_by_budget = found.stopped_by_budget or time.perf_counter() > deadline
+    found.local_solves, found.evaluations = tally.solves, tally.evaluations
+    return found
 
 
 def _seed_batches(problem: Problem, rng: np.random.Generator):
@@ -235,61 +278,72 @@ def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _
     return found
 
 
-def _swarm_seeded(problem: Problem, rng: np.random.Generator, deadline: float, converged: float,
-                  tally: _Tally) -> SearchResult:
-    """The swarm (``method``) on the goal objective, as a generator of seeds: after every iteration the
-    best collision-free members it has not offered yet get a local solve; the first that reaches the
-    goal collision-free wins. Stops at ``deadline`` or the swarm's ``max_iter``."""
+def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: float, converged: float,
+                       tally: _Tally, max_iter: int) -> SearchResult:
+    """The swarm (``method``) over the goal's self-motion manifold (module docstring): every member
+    it is about to evaluate is first brought onto the goal by :data:`PROJECTION_STEPS` batched
+    Levenberg-Marquardt steps (and kept there), and its cost is the penetration below a small
+    clearance (:class:`~armswarm.objective.ManifoldObjective`), so colliding members still lead the
+    swarm towards the free part. The first member on the goal and collision-free wins. Stops at
+    ``deadline`` or after the swarm's ``max_iter``."""
     settings, goal, world = problem.settings, problem.goal, problem.search
-    objective = GoalObjective(world, goal, penalty=settings.penalty)
+    robot = world.robot
+    objective = ManifoldObjective(world, goal, PUSH_CLEARANCE_PER_REACH * robot.reach)
     band = problem.singularity_band_rad
-    repair = singularity_repair(problem.robot.lower, problem.robot.upper, band) if band else None
-    offered: list[np.ndarray] = []
+    paper_repair = singularity_repair(robot.lower, robot.upper, band) if band else None
+
+    def onto_goal(X: np.ndarray, gen: np.random.Generator) -> np.ndarray:
+        if paper_repair is not None:
+            X = paper_repair(X, gen)
+        return solve_batch(robot, goal, X, target=converged, max_steps=PROJECTION_STEPS)[0]
+
     best_per_iteration: list[np.ndarray] = []
-    outcome: list[SearchResult] = []
+    winner: list[np.ndarray] = []
     out_of_time = [False]
     user_callback = settings.swarm.callback
 
     def callback(state: IterState) -> bool:
         best_per_iteration.append(np.array(state.x_best))
+        on_goal = np.flatnonzero(goal_cost(world, goal, state.X) <= converged)
+        if len(on_goal):
+            free = on_goal[~world.in_collision(state.X[on_goal])]
+            if len(free):
+                winner.append(np.array(state.X[free[_preferred_order(problem, state.X[free])[0]]]))
+                return True
         if time.perf_counter() > deadline:
             out_of_time[0] = True
             return True
-        order = np.argsort(state.f)
-        fresh = []
-        for i in order[: SWARM_OFFERS * 4]:
-            if state.f[i] >= objective.collision_weight or len(fresh) == SWARM_OFFERS:
-                break
-            x = state.X[i]
-            if all(np.linalg.norm(x - o) > OFFER_DISTINCT_RAD for o in offered):
-                fresh.append(np.array(x))
-        offered.extend(fresh)
-        found = _solve_seeds(problem, np.array(fresh), converged, tally, rng, "swarm") if fresh else None
-        if found is not None:
-            outcome.append(found)
-            return True
         return bool(user_callback(state)) if user_callback is not None else False
 
-    # the free samples nearest the goal start the swarm near it (their local solves already ran)
-    nearest = _nearest_free_samples(problem, settings.swarm.pop_size // 2)
-    offered.extend(nearest[:NEAR_SEEDS])
-    options = settings.swarm.replace(x0=nearest) if len(nearest) else settings.swarm
-    solver = Solver(objective, problem.bounds, seed=rng, repair=repair, options=options)
-    result = solver.run(target=-math.inf, callback=callback)
-    tally.evaluations += int(result.n_evals)
-    if outcome:
-        found = outcome[0]
-        found.swarm, found.q_swarm, found.best_per_iteration = result, np.asarray(result.x), best_per_iteration
-        found.evaluations = tally.evaluations
+    size = min(settings.swarm.pop_size, MANIFOLD_POP_SIZE)
+    x0 = _nearest_free_samples(problem, size // 2)  # free and near the goal: a good start for the swarm
+    options = settings.swarm.replace(pop_size=size, n_elites=min(settings.swarm.n_elites, (size - 1) // 2),
+                                     x0=x0 if len(x0) else None)
+    solver = Solver(objective, problem.bounds, seed=rng, repair=onto_goal, options=options)
+    result = solver.run(max_iter, target=-math.inf, callback=callback)
+    tally.evaluations += int(result.n_evals) * (PROJECTION_STEPS + 1)
+    tally.solves += int(result.n_evals)
+    if winner:
+        found = _finish(problem, winner[0], "swarm", tally)
+        found.swarm, found.q_swarm, found.best_per_iteration = result, winner[0], best_per_iteration
+        found.spares = lambda: _more_goal_configurations(problem, rng, converged)
         return found
-    found_free = result.fun < objective.collision_weight
-    if found_free:  # the closest collision-free configuration, as close as the polish gets it
-        q = polish(world, goal, np.asarray(result.x))[0] if settings.polish else np.asarray(result.x)
+    return _unfinished(problem, tally, result, best_per_iteration, out_of_time[0])
+
+
+def _unfinished(problem: Problem, tally: _Tally, result: OptimizeResult | None, best_per_iteration: list[np.ndarray],
+                out_of_time: bool) -> SearchResult:
+    """No free configuration on the goal: the closest collision-free configuration seen (polished as
+    near as it gets), else the configuration nearest the goal."""
+    world, goal = problem.search, problem.goal
+    if tally.closest_free is not None:
+        q = tally.closest_free[0]
+        q = polish(world, goal, q)[0] if problem.settings.polish else q
     else:
-        q = tally.closest[0]
-    return SearchResult(q, "", bool(found_free), found_free and settings.polish, float(objective.collision_weight),
-                        swarm=result, q_swarm=np.asarray(result.x), local_solves=tally.solves,
-                        evaluations=tally.evaluations, stopped_by_budget=out_of_time[0],
+        q = tally.closest[0] if tally.closest is not None else problem.start
+    return SearchResult(q, "", tally.closest_free is not None, False, _collision_weight(problem), swarm=result,
+                        q_swarm=None if result is None else np.asarray(result.x), local_solves=tally.solves,
+                        evaluations=tally.evaluations, stopped_by_budget=out_of_time,
                         best_per_iteration=best_per_iteration)
 
 

@@ -307,10 +307,7 @@ class DlsRestartsPeer:
     supports = ("position",)
 
     def __init__(self, robot, mode: str, tol: float, rot_tol: float = 0.01):
-        try:  # where armswarm keeps it moves with the core's refactoring
-            from ..problem import search_robot
-        except ImportError:
-            from ..planner import search_robot
+        from ..problem import search_robot
 
         self.searcher, self.tol = search_robot(robot, "auto"), tol
 
