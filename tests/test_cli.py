@@ -88,7 +88,7 @@ def test_bench_paper_speed_adds_the_plan_defaults_table(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "plan() with its defaults, two-obstacle scene" in text and "scipy DE to cost 5, then our polish" in text
     rows = (tmp_path / "speed_runs.csv").read_text().splitlines()
-    assert len(rows) == 1 + 3  # header + pso-c, scipy-de, scipy-de+polish
+    assert len(rows) == 1 + 4  # header + defaults, pso-c, scipy-de, scipy-de+polish
 
 
 def test_robots_lists_the_bundled_arm(capsys):
@@ -111,17 +111,30 @@ def test_the_speed_benchmark_times_plan_defaults_against_both_scipy_peers(tmp_pa
     from armswarm.bench import paper
 
     rows = paper.speed(runs=2, methods=("pso-c", "qpso-w"), progress=False)
-    assert [r.method for r in rows] == ["pso-c", "qpso-w", "scipy-de", "scipy-de+polish"] * 2
+    assert [r.method for r in rows] == ["defaults", "pso-c", "qpso-w", "scipy-de", "scipy-de+polish"] * 2
     for r in rows:
         assert r.success and r.scene == 2
-        if r.method != "scipy-de":  # the hand-over: the search stopped at reach / 10 = 5, then the polish
+        if r.method not in ("scipy-de", "defaults"):  # the hand-over: the search stopped at reach / 10 = 5
             assert r.mode == "default" and r.error < 1e-6 and r.history[-1] <= 5.0
+    defaults = [r for r in rows if r.method == "defaults"]
+    assert all(r.iterations == 0 and r.error < 1e-6 for r in defaults)  # a local solve, no swarm
     # both scipy runs share one random stream: the hand-over run is the prefix of the full one
-    full, handed = rows[2], rows[3]
+    full, handed = rows[3], rows[4]
     assert handed.history == full.history[:len(handed.history)] and len(handed.history) < len(full.history)
     summary = paper.speed_summary(rows)
     assert summary["scipy-de"]["speedup_vs_scipy"] == 1.0 and summary["pso-c"]["median_evals"] < 500
     assert "scipy DE to cost 5, then our polish" in paper.speed_markdown(rows)
     paths = paper.write_speed(rows, tmp_path)
-    assert len(paths["csv"].read_text().splitlines()) == 1 + 8
+    assert len(paths["csv"].read_text().splitlines()) == 1 + 10
     assert paths["png"].stat().st_size > 10_000
+
+
+def test_bench_ik_runs_the_clutter_benchmark_and_writes_its_outputs(tmp_path, capsys):
+    out = tmp_path / "bench"
+    code = main(["bench", "ik", "--robot", "kinova", "--families", "shelf", "bin", "--targets", "2", "--variants",
+                 "0", "--systems", "armswarm", "--mode", "pose", "--out", str(out), "--quiet"])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "kinova, pose goals, 2 targets per family" in text and "| all | armswarm | 4 |" in text
+    for name in ("ik_kinova_pose.csv", "ik_kinova_pose_summary.md", "ik_kinova_pose_summary.png"):
+        assert (out / name).stat().st_size > 0

@@ -163,7 +163,7 @@ def test_exact_checker_measures_rotation_error_and_limits(panda):
 
 
 def test_runner_writes_rows_summary_and_plot(panda, tmp_path):
-    from armswarm.bench import clutter_ik
+    from armswarm.bench import ik as clutter_ik
 
     rows = clutter_ik.run("panda", ["shelf", "bin"], 1, "position", systems=["armswarm"], variants=1,
                           cache_dir=tmp_path / "targets", progress=False)
@@ -177,7 +177,7 @@ def test_runner_writes_rows_summary_and_plot(panda, tmp_path):
 
 
 def test_interleaving_is_target_by_target(panda, tmp_path, monkeypatch):
-    from armswarm.bench import clutter_ik
+    from armswarm.bench import ik as clutter_ik
 
     class Fake:
         supports = ("position", "pose")

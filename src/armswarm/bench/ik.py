@@ -1,210 +1,293 @@
-"""Collision-free IK benchmark on a real arm: `armswarm bench ik --robot panda --targets 1000 --scene shelf`.
+"""``armswarm bench ik``: collision-free IK in the clutter families, armswarm against its peers, interleaved.
 
-Targets are the tips of random collision-free configurations (exact meshes), so every target is
-reachable and feasible. Each method solves each target with ``plan(..., path=False)`` (position
-goal, tolerance ``tol``, coarse-to-fine ``swarm_tol``); the peers on the same targets are
+``run("panda", FAMILIES, 50, "position")`` draws, per family, ``variants`` seeded scene variants
+(variant seeds derived from ``seed``; ``variants=0`` uses the canonical scene only), splits the
+family's ``n_targets`` targets evenly over them (:mod:`armswarm.bench.clutter_targets`: random
+collision-free configurations on the exact meshes with the tip in the scene's region, cached as npz),
+and solves target by target: target i with system A, B, C..., then target i + 1, so that a change
+in the machine's load hits every system alike. Each system is set up once per scene, outside the
+timing; ``time_s`` is the wall time of the solve call alone.
 
-* ``dls-restarts``: random-restart damped-least-squares IK on Pinocchio, joint limits by clipping,
-  collision checked only after convergence (what most Python toolkits do), restarting on a
-  collision, at most ``restarts`` restarts;
-* ``scipy-de``: ``scipy.optimize.differential_evolution(vectorized=True)`` on the same objective
-  (convex-hull search geometry, the same population and tolerance).
+Systems: ``armswarm`` is ``plan(robot, goal, scene, tol=tol, rot_tol=rot_tol (pose), seed=...,
+path=False)`` with the defaults (method ``pso-c``); ``armswarm-swarm`` the same with
+``strategy="swarm"`` (the swarm first, then the polish: the default before the local-first search);
+the peers are in :mod:`armswarm.bench.peers`.
+Every claimed success is re-checked by :class:`~armswarm.bench.exact_check.ExactPoseChecker` (its own
+Pinocchio + coal model from the URDF): position error <= tol, rotation error <= rot_tol for poses,
+no collision on the exact meshes, within the joint limits. ``verified`` is that verdict on a claimed
+success; a claimed success it refuses is a false success.
 
-Every reported success is re-checked on the exact meshes by a separate Pinocchio + coal model built
-here from the URDF (not the planner's); ``rejected`` counts successes that check refused.
+Outputs (:func:`write_outputs`): ``clutter_<robot>_<mode>.csv`` (one row per system and target),
+``..._summary.md`` (success %, verified %, median and p95 ms, false successes, per system and
+family) and ``..._summary.png`` (verified success against median time, log x).
 """
 
 from __future__ import annotations
 
 import csv
-import json
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
-from ..executor import task_seed
-from ..goal import Goal
+from ..clutter import FAMILIES, PANDA_REACH, clutter_scene
 from ..library import load_robot
-from ..objective import GoalObjective
-from ..optim import METHODS
 from ..planner import plan
-from ..problem import search_robot
-from ..robot import Robot
-from ..scenarios import load_scene
-from ..scene import Scene
+from ..scene import Box, Scene
 from ..tables import markdown_table
+from .clutter_targets import load_or_sample
+from .exact_check import ExactPoseChecker
 
-OURS = (*METHODS, "de-best")
-PEERS = ("dls-restarts", "scipy-de")
-
-
-def make_targets(robot: Robot, scene: Scene, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """(n, nq) random collision-free configurations (exact geometry) and their (n, 3) tips."""
-    rng = np.random.default_rng(seed)
-    found: list[np.ndarray] = []
-    while len(found) < n:
-        Q = rng.uniform(robot.lower, robot.upper, size=(4 * n, robot.nq))
-        found.extend(Q[~robot.in_collision(Q, scene)])
-    Q = np.array(found[:n])
-    return Q, robot.fk(Q)
+SYSTEMS = ("armswarm", "klampt", "pyroboplan", "dls-restarts")
+ALL_SYSTEMS = (*SYSTEMS, "scipy-de", "armswarm-swarm")
 
 
-class ExactChecker:
-    """An independent exact-mesh check: its own Pinocchio model and GeometryModel from the URDF."""
+class ArmswarmSystem:
+    name = "armswarm"
+    supports = ("position", "pose")
 
-    def __init__(self, robot: Robot, scene: Scene):
-        self.model = pin.buildModelFromUrdf(str(robot.urdf_path))
-        geometry = pin.buildGeomFromUrdf(self.model, str(robot.urdf_path), pin.COLLISION,
-                                         package_dirs=list(robot.package_dirs))
-        # lock the same joints the robot locked, at the same values
-        locked = [j for j in self.model.names[1:] if j not in robot.joint_names]
-        if locked:
-            q_ref = pin.neutral(self.model)
-            ids = [self.model.getJointId(j) for j in locked]
-            self.model, (geometry,) = pin.buildReducedModel(self.model, [geometry], ids, q_ref)
-        n_robot = geometry.ngeoms
-        for name, obstacle in zip(scene.obstacle_names(), scene.obstacles):
-            for k, (shape, placement) in enumerate(obstacle.pieces()):
-                gid = geometry.addGeometryObject(pin.GeometryObject(f"{name}:{k}", 0, 0, placement, shape))
-                for i in range(n_robot):
-                    geometry.addCollisionPair(pin.CollisionPair(i, gid))
-        for a, b in robot.self_collision_pairs:
-            geometry.addCollisionPair(pin.CollisionPair(geometry.getGeometryId(a), geometry.getGeometryId(b)))
-        self.geometry = geometry
-        self.data, self.gdata = self.model.createData(), pin.GeometryData(geometry)
-        self.frame = self.model.getFrameId(robot.tip)
+    def __init__(self, robot, mode: str, tol: float, rot_tol: float = 0.01, name: str = "armswarm",
+                 **plan_options):
+        self.robot, self.mode, self.tol, self.rot_tol, self.options = robot, mode, tol, rot_tol, plan_options
+        self.name = name
 
-    def error_and_collision(self, q: np.ndarray, goal: np.ndarray) -> tuple[float, bool]:
-        pin.framesForwardKinematics(self.model, self.data, q)
-        error = float(np.linalg.norm(self.data.oMf[self.frame].translation - goal))
-        return error, bool(pin.computeCollisions(self.model, self.data, self.geometry, self.gdata, q, True))
+    def set_scene(self, scene) -> None:
+        self.scene = scene
+
+    def solve(self, goal, seed: int):
+        goal = np.asarray(goal, dtype=float)
+        kw = {"rot_tol": self.rot_tol} if goal.shape == (4, 4) else {}
+        p = plan(self.robot, goal, self.scene, tol=self.tol, seed=seed, path=False, **kw, **self.options)
+        return p.q, bool(p.success), p.evaluations
 
 
-def dls_restarts(robot: Robot, scene: Scene, goal: np.ndarray, tol: float, rng: np.random.Generator,
-                 restarts: int = 50, steps: int = 100) -> tuple[np.ndarray, bool]:
-    """Random-restart DLS IK, collision checked after convergence. Returns (q, success)."""
-    best = None
-    for _ in range(restarts):
-        q = rng.uniform(robot.lower, robot.upper)
-        for _ in range(steps):
-            e = goal - robot.fk(q)
-            if np.linalg.norm(e) <= tol:
-                break
-            J = robot.tip_jacobian(q)[:3]
-            q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e), robot.lower, robot.upper)
-        if np.linalg.norm(goal - robot.fk(q)) <= tol:
-            best = q
-            if not robot.in_collision(q, scene):
-                return q, True
-    return (best if best is not None else q), False
+def make_system(name: str, robot, mode: str, tol: float, rot_tol: float, armswarm_options: dict | None = None):
+    if name == "armswarm":
+        return ArmswarmSystem(robot, mode, tol, rot_tol, **(armswarm_options or {}))
+    if name == "armswarm-swarm":
+        return ArmswarmSystem(robot, mode, tol, rot_tol, name=name, **{**(armswarm_options or {}), "strategy": "swarm"})
+    from .peers import PEERS
+
+    if name not in PEERS:
+        raise ValueError(f"unknown system {name!r}; choose from {ALL_SYSTEMS}")
+    return PEERS[name](robot, mode, tol, rot_tol)
 
 
-def scipy_de(robot: Robot, scene: Scene, goal: np.ndarray, tol: float, seed: int) -> tuple[np.ndarray, bool, int]:
-    from scipy.optimize import differential_evolution
-
-    objective = GoalObjective(robot.collision_world(scene), Goal.parse(goal, reach=robot.reach, tol=tol))
-
-    def stop(intermediate_result) -> bool:  # scipy passes an OptimizeResult to a parameter of this name
-        return intermediate_result.fun <= tol
-
-    res = differential_evolution(lambda X: objective(np.ascontiguousarray(X.T)),
-                                 np.column_stack([robot.lower, robot.upper]), popsize=max(1, 60 // robot.nq),
-                                 maxiter=500, tol=0, atol=0, polish=False, vectorized=True, updating="deferred",
-                                 seed=np.random.default_rng(seed), callback=stop)
-    q = np.asarray(res.x)
-    ok = float(np.linalg.norm(robot.fk(q) - goal)) <= tol and not robot.in_collision(q, scene)
-    return q, ok, objective.n_evals
+def variant_seeds(seed: int, family: str, variants: int) -> list[int | None]:
+    if variants <= 0:
+        return [None]
+    ss = np.random.SeedSequence([int(seed), FAMILIES.index(family), 7001])
+    return [int(x) % 1_000_000 for x in ss.generate_state(variants)]
 
 
-def run(robot_name: str = "panda", scene_name: str = "shelf", n_targets: int = 1000, *, tol: float = 1e-3,
-        swarm_tol: float | str = "auto", seed: int = 0, methods: Sequence[str] = (*OURS, *PEERS),
-        progress: bool = True) -> list[dict]:
-    """One row per (method, target): success, time, error, clearance, exact-mesh verdict."""
+def run(robot_name: str = "panda", families: Sequence[str] = FAMILIES, n_targets: int = 50,
+        mode: str = "position", tol: float = 1e-3, rot_tol: float = 0.01, systems: Sequence[str] = SYSTEMS,
+        seed: int = 0, *, variants: int = 5, cache_dir: str | Path = "out/clutter/targets",
+        armswarm_options: dict | None = None, progress: bool = True) -> list[dict]:
+    """One row per (system, target). See the module docstring."""
     from tqdm import tqdm
 
+    if mode not in ("position", "pose"):
+        raise ValueError(f"mode is 'position' or 'pose', not {mode!r}")
     robot = load_robot(robot_name)
-    scene = load_scene(scene_name)
-    searcher = search_robot(robot, "auto")
-    checker = ExactChecker(robot, scene)
-    _, goals = make_targets(robot, scene, n_targets, seed)
-    rows = []
-    bar = tqdm(total=len(methods) * len(goals), disable=not progress, desc="bench ik", unit="solve", leave=False)
-    for method in methods:
-        for i, goal in enumerate(goals):
-            s = task_seed(seed, i, (*OURS, *PEERS).index(method))
-            start = time.perf_counter()
-            if method in OURS:
-                kw = {"method": "de", "params": {"base": "best"}} if method == "de-best" else {"method": method}
-                p = plan(robot, goal, scene, tol=tol, swarm_tol=swarm_tol, seed=s, path=False, **kw)
-                q, ok, evals = p.q, p.success, p.evaluations
-            elif method == "dls-restarts":
-                q, ok = dls_restarts(searcher, scene, goal, tol, np.random.default_rng(s))
-                evals = 0
-            else:
-                q, ok, evals = scipy_de(searcher, scene, goal, tol, s)
-            elapsed = time.perf_counter() - start
-            error, collides = checker.error_and_collision(q, goal)
-            rows.append({"method": method, "target": i, "success": bool(ok), "time_s": elapsed, "error": error,
-                         "evaluations": evals, "exact_collision": collides,
-                         "rejected": bool(ok and (collides or error > tol)),
-                         "clearance": float(searcher.clearance(q, scene)) if ok else float("nan")})
-            bar.update(1)
+    solvers = []
+    for name in systems:
+        system = make_system(name, robot, mode, tol, rot_tol, armswarm_options)
+        if mode not in system.supports:
+            print(f"clutter-ik: {name} has no {mode} mode; left out")
+            continue
+        solvers.append(system)
+    rows: list[dict] = []
+    bar = tqdm(total=len(families) * n_targets * len(solvers), disable=not progress, desc=f"clutter {mode}",
+               unit="solve", leave=False)
+    for family in families:
+        seeds = variant_seeds(seed, family, variants)
+        counts = [n_targets // len(seeds) + (k < n_targets % len(seeds)) for k in range(len(seeds))]
+        index = 0
+        for vseed, count in zip(seeds, counts):
+            if count == 0:
+                continue
+            scene = clutter_scene(family, vseed, robot=robot)
+            targets = load_or_sample(robot, scene, count, seed, cache_dir, robot_name=robot_name)
+            checker = ExactPoseChecker(robot, scene)
+            for system in solvers:
+                system.set_scene(scene)
+            for i in range(count):
+                goal = targets.goal(i, mode)
+                for system in solvers:
+                    task_seed = int(np.random.SeedSequence([seed, FAMILIES.index(family), index,
+                                                            ALL_SYSTEMS.index(system.name)]).generate_state(1)[0])
+                    start = time.perf_counter()
+                    q, claimed, evals = system.solve(goal, task_seed)
+                    elapsed = time.perf_counter() - start
+                    verdict = checker.check(q, goal, tol, rot_tol if mode == "pose" else None)
+                    rows.append({
+                        "system": system.name, "family": family, "scene": scene.name,
+                        "variant_seed": "" if vseed is None else vseed, "target": index, "mode": mode,
+                        "claimed": bool(claimed), "verified": bool(claimed and verdict.ok),
+                        "false_success": bool(claimed and not verdict.ok), "time_s": elapsed,
+                        "error": verdict.error, "rot_error": verdict.rot_error,
+                        "exact_collision": verdict.collision, "within_limits": verdict.within_limits,
+                        "evaluations": "" if evals is None else int(evals),
+                        "q": "" if q is None else " ".join(f"{x:.17g}" for x in np.asarray(q, dtype=float))})
+                    bar.update(1)
+                index += 1
     bar.close()
     return rows
 
 
 def summarise(rows: Sequence[dict]) -> list[dict]:
     out = []
-    for method in dict.fromkeys(r["method"] for r in rows):
-        sel = [r for r in rows if r["method"] == method]
-        ok = [r for r in sel if r["success"]]
-        times = np.array([r["time_s"] for r in sel])
-        out.append({"method": method, "targets": len(sel), "success_rate": len(ok) / len(sel),
-                    "median_ms": float(np.median(times) * 1e3), "p95_ms": float(np.percentile(times, 95) * 1e3),
-                    "mean_error_mm": float(np.mean([r["error"] for r in ok]) * 1e3) if ok else float("nan"),
-                    "min_clearance_mm": float(np.min([r["clearance"] for r in ok]) * 1e3) if ok else float("nan"),
-                    "rejected_by_exact_check": sum(r["rejected"] for r in sel)})
+    systems = list(dict.fromkeys(r["system"] for r in rows))
+    families = list(dict.fromkeys(r["family"] for r in rows))
+    for family in [*families, "all"]:
+        for system in systems:
+            sel = [r for r in rows if r["system"] == system and (family == "all" or r["family"] == family)]
+            if not sel:
+                continue
+            t = np.array([float(r["time_s"]) for r in sel])
+            out.append({"system": system, "family": family, "targets": len(sel),
+                        "claimed_pct": 100 * np.mean([_bool(r["claimed"]) for r in sel]),
+                        "verified_pct": 100 * np.mean([_bool(r["verified"]) for r in sel]),
+                        "median_ms": float(np.median(t) * 1e3), "p95_ms": float(np.percentile(t, 95) * 1e3),
+                        "false_successes": int(sum(_bool(r["false_success"]) for r in sel))})
     return out
 
 
-def markdown(summary: Sequence[dict]) -> str:
-    header = ("method", "success", "median (ms)", "p95 (ms)", "mean error of successes (mm)", "min clearance (mm)",
-              "successes the exact-mesh check rejects")
-    return markdown_table(header, ([s["method"], f"{s['success_rate']:.1%}", f"{s['median_ms']:.2f}",
-                                    f"{s['p95_ms']:.1f}", f"{s['mean_error_mm']:.4f}", f"{s['min_clearance_mm']:.1f}",
-                                    s["rejected_by_exact_check"]] for s in summary))
+def _bool(x) -> bool:
+    return x if isinstance(x, bool) else str(x) == "True"
 
 
-def write_outputs(rows: Sequence[dict], out_dir: str | Path) -> dict[str, Path]:
+def markdown(summary: Sequence[dict], title: str = "") -> str:
+    header = ("family", "system", "targets", "claimed success", "verified success", "median (ms)", "p95 (ms)",
+              "false successes")
+    table = markdown_table(header, ([s["family"], s["system"], s["targets"], f"{s['claimed_pct']:.1f}%",
+                                     f"{s['verified_pct']:.1f}%", f"{s['median_ms']:.1f}", f"{s['p95_ms']:.0f}",
+                                     s["false_successes"]] for s in summary), left=2)
+    return (f"### {title}\n\n" if title else "") + table + "\n"
+
+
+def write_outputs(rows: Sequence[dict], out_dir: str | Path, stem: str, title: str = "") -> dict[str, Path]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {"csv": out / "ik_runs.csv", "json": out / "ik_summary.json", "png": out / "ik_summary.png"}
+    paths = {"csv": out / f"{stem}.csv", "md": out / f"{stem}_summary.md", "png": out / f"{stem}_summary.png"}
     with paths["csv"].open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
     summary = summarise(rows)
-    paths["json"].write_text(json.dumps(summary, indent=2) + "\n")
+    paths["md"].write_text(markdown(summary, title))
+    plot(summary, paths["png"], title)
+    return paths
+
+
+def plot(summary: Sequence[dict], path: str | Path, title: str = "") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    names = [s["method"] for s in summary]
-    a.bar(names, [100 * s["success_rate"] for s in summary], color="tab:blue")
-    a.set_ylabel("success (%)")
-    a.set_ylim(0, 105)
-    b.bar(names, [s["median_ms"] for s in summary], color="tab:orange")
-    b.set_ylabel("median time per target (ms)")
-    b.set_yscale("log")
-    for ax in (a, b):
-        ax.tick_params(axis="x", rotation=30)
-    fig.suptitle(f"collision-free IK, {summary[0]['targets']} targets")
+    systems = list(dict.fromkeys(s["system"] for s in summary))
+    families = list(dict.fromkeys(s["family"] for s in summary))
+    markers = dict(zip(families, "os^vDP*X"))
+    colors = dict(zip(systems, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for s in summary:
+        big = s["family"] == "all"
+        ax.scatter(s["median_ms"], s["verified_pct"], marker=markers[s["family"]], color=colors[s["system"]],
+                   s=140 if big else 50, edgecolors="black" if big else "none", alpha=0.9)
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color=colors[system], label=system) for system in systems]
+    for family in families:
+        handles.append(ax.scatter([], [], color="grey", marker=markers[family],
+                                  label=family + (" (black edge)" if family == "all" else "")))
+    ax.set_xscale("log")
+    ax.set_xlabel("median time per target (ms, log scale)")
+    ax.set_ylabel("verified success (%)")
+    ax.set_ylim(-3, 103)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(handles=handles, fontsize=8, ncol=2, loc="best")
+    ax.set_title(title or "collision-free IK in clutter")
     fig.tight_layout()
-    fig.savefig(paths["png"], dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
-    return paths
+
+
+# ------------------------------------------------------------------------------- start and failure
+def start_awareness(robot_name: str = "panda", n: int = 50, seed: int = 0, offset: float = 0.02) -> dict:
+    """Goals ``offset`` from the tip of random collision-free starts (free space): how far the answer
+    moves the joints. Returns success rate, the median and p95 largest joint change (deg) and how many
+    answers came from the local solve at the start."""
+    robot = load_robot(robot_name)
+    rng = np.random.default_rng(seed)
+    moves, ok, from_start = [], 0, 0
+    while len(moves) < n:
+        start = rng.uniform(robot.lower, robot.upper)
+        if robot.in_collision(start):
+            continue
+        direction = rng.normal(size=3)
+        goal = robot.fk(start) + offset * direction / np.linalg.norm(direction)
+        p = plan(robot, goal, start=start, tol=1e-3, seed=len(moves), path=False)
+        ok += p.success
+        from_start += p.found_by == "start"
+        moves.append(float(np.degrees(np.abs(p.q - start).max())))
+    return {"robot": robot_name, "goals": n, "success_rate": ok / n, "from_start": from_start,
+            "median_max_joint_change_deg": float(np.median(moves)),
+            "p95_max_joint_change_deg": float(np.percentile(moves, 95))}
+
+
+def failure_speed(robot_name: str = "panda", n: int = 200, seed: int = 0, budget_s: float = 0.2) -> dict:
+    """How fast ``plan()`` says no: ``n`` goals beyond the reach (wall time of the whole batch and the
+    median per goal), and goals inside a sealed box (no collision-free answer exists) with a time
+    budget ``budget_s`` (median and largest time over budget)."""
+    robot = load_robot(robot_name)
+    rng = np.random.default_rng(seed)
+    direction = rng.normal(size=(n, 3))
+    far = robot.base_position + (1.5 * robot.reach) * direction / np.linalg.norm(direction, axis=1)[:, None]
+    started = time.perf_counter()
+    times, statuses = [], set()
+    for i, goal in enumerate(far):
+        p = plan(robot, goal, seed=i, path=False)
+        times.append(p.time_s)
+        statuses.add(p.status)
+    batch_s = time.perf_counter() - started
+    ratios, sealed_statuses = [], set()
+    scale = robot.reach / PANDA_REACH
+    for i in range(5):
+        centre = robot.base_position + np.array([0.5, 0.1 * (i - 2), 0.4]) * scale
+        p = plan(robot, centre, sealed_box(centre, 0.08 * scale), seed=i, path=False, time_budget_s=budget_s)
+        ratios.append(p.time_s / budget_s)
+        sealed_statuses.add(p.status)
+    return {"robot": robot_name, "unreachable_goals": n, "unreachable_batch_s": batch_s,
+            "unreachable_median_ms": float(np.median(times) * 1e3), "unreachable_statuses": sorted(statuses),
+            "sealed_goals": 5, "budget_s": budget_s, "sealed_median_ratio": float(np.median(ratios)),
+            "sealed_max_ratio": float(np.max(ratios)), "sealed_statuses": sorted(sealed_statuses)}
+
+
+def sealed_box(centre: np.ndarray, half: float, wall: float = 0.01) -> Scene:
+    """Six walls around ``centre``: a goal there is free space that no collision-free arm reaches."""
+    c = np.asarray(centre, dtype=float)
+    faces = [((2 * half, 2 * half, wall), (0, 0, half)), ((2 * half, 2 * half, wall), (0, 0, -half)),
+             ((wall, 2 * half, 2 * half), (half, 0, 0)), ((wall, 2 * half, 2 * half), (-half, 0, 0)),
+             ((2 * half, wall, 2 * half), (0, half, 0)), ((2 * half, wall, 2 * half), (0, -half, 0))]
+    return Scene(tuple(Box(size, c + np.array(offset), name=f"wall{k}") for k, (size, offset) in enumerate(faces)),
+                 name="sealed box")
+
+
+def available_systems(systems: Sequence[str]) -> list[str]:
+    """``systems`` without the peers whose package is not installed here (said on stderr)."""
+    import importlib.util
+    import sys
+
+    needs = {"klampt": "klampt", "pyroboplan": "pyroboplan", "scipy-de": "scipy"}
+    out = []
+    for name in systems:
+        module = needs.get(name)
+        if module is not None and importlib.util.find_spec(module) is None:
+            print(f"bench ik: {name} left out: {module} is not installed (extra 'bench-peers', docs/clutter.md)",
+                  file=sys.stderr)
+            continue
+        out.append(name)
+    return out

@@ -69,6 +69,8 @@ PEER_HANDOVER = "scipy-de+polish"
 # Not in the paper: DE with the current best as I_r1 (DE/best/1), our documented alternative reading.
 VARIANTS: dict[str, tuple[str, dict]] = {"de-best": ("de", {"params": {"base": "best"}})}
 COLUMNS = (*METHODS, *VARIANTS, PEER)
+# The speed table's column of plan() with every default (method pso-c, local solves first).
+LOCAL_FIRST = "defaults"
 # RunRow's fields taken from Plan.row(), in RunRow's order.
 _RUN_FIELDS = ("success", "swarm_success", "status", "swarm_error", "error", "swarm_time_s", "time_s", "iterations",
                "evaluations")
@@ -98,7 +100,8 @@ class RunRow:
 def task_seed(seed: int, scene: int, method: str, run: int) -> int:
     """A run's seed from the bench seed and the run's identity (never from execution order):
     :func:`armswarm.executor.task_seed` of (scene, the method's column, run)."""
-    method_index = COLUMNS.index(PEER if method == PEER_HANDOVER else method)  # both scipy runs share a stream
+    # both scipy runs share a stream; the defaults column is pso-c's
+    method_index = COLUMNS.index({PEER_HANDOVER: PEER, LOCAL_FIRST: "pso-c"}.get(method, method))
     return executor.task_seed(seed, scene, method_index, run)
 
 
@@ -126,15 +129,20 @@ def cold_start_ms(repeats: int = 5) -> float:
 
 def run_one(scene: int, method: str, run: int, seed: int, mode: str = "paper") -> RunRow:
     """One seeded run; ``mode="paper"``: the swarm alone must meet the tolerance (``swarm_tol="tol"``),
-    ``"default"``: ``plan()``'s defaults (the swarm hands over to the polish at reach / 10)."""
+    ``"default"``: the swarm first, handing over to the polish at reach / 10 (``strategy="swarm"``,
+    ``swarm_tol="auto"``). The column :data:`LOCAL_FIRST` is ``plan()`` with every default (local
+    solves first, the swarm only when they fail)."""
     robot = _robot()
     s = task_seed(seed, scene, method, run)
     if method in (PEER, PEER_HANDOVER):
         return _run_scipy(robot, scene, run, s, handover=method == PEER_HANDOVER, mode=mode)
-    name, options = VARIANTS.get(method, (method, {}))
-    # The paper's problem is the goal configuration: time it without the start -> goal path.
-    p = plan(robot, PAPER_GOAL, _scene(scene), method=name, seed=s, path=False,
-             swarm_tol="tol" if mode == "paper" else "auto", **options)
+    if method == LOCAL_FIRST:
+        p = plan(robot, PAPER_GOAL, _scene(scene), seed=s, path=False)
+    else:
+        name, options = VARIANTS.get(method, (method, {}))
+        # The paper's problem is the goal configuration: time it without the start -> goal path.
+        p = plan(robot, PAPER_GOAL, _scene(scene), method=name, seed=s, path=False, strategy="swarm",
+                 swarm_tol="tol" if mode == "paper" else "auto", time_budget_s=None, **options)
     row = p.row()
     return RunRow(scene, method, run, s, *(row[k] for k in _RUN_FIELDS), [float(h) for h in p.history], mode)
 
@@ -195,7 +203,7 @@ def speed(runs: int = 100, seed: int = 0, methods: Sequence[str] = (*METHODS, *V
           progress: bool = True) -> list[RunRow]:
     """``plan()`` with its defaults in ``scene`` for every method, and both scipy peers, interleaved
     run by run (so the machine's noise spreads evenly over the columns)."""
-    columns = (*methods, PEER, PEER_HANDOVER)
+    columns = (LOCAL_FIRST, *methods, PEER, PEER_HANDOVER)
     bar = _progress(runs * len(columns), progress, "speed")
     rows = []
     for r in range(runs):
@@ -225,11 +233,12 @@ def speed_summary(rows: Sequence[RunRow]) -> dict[str, dict[str, float]]:
 
 def speed_markdown(rows: Sequence[RunRow]) -> str:
     summary = speed_summary(rows)
-    what = {PEER: "scipy DE to the tolerance 0.1", PEER_HANDOVER: "scipy DE to cost 5, then our polish"}
+    what = {PEER: "scipy DE to the tolerance 0.1", PEER_HANDOVER: "scipy DE to cost 5, then our polish",
+            LOCAL_FIRST: "plan() defaults: local solves first"}
     header = ("method", "what runs", "success", "median time per solve (ms)", "p95 (ms)", "median evaluations",
               "median iterations", "speed-up vs scipy DE (median times)")
     return markdown_table(header, ([
-        m, what.get(m, "plan() defaults, path=False"), f"{v['success_rate']:.0%}", f"{v['median_time_ms']:.2f}",
+        m, what.get(m, "the swarm first, then the polish"), f"{v['success_rate']:.0%}", f"{v['median_time_ms']:.2f}",
         f"{v['p95_time_ms']:.2f}", f"{v['median_evals']:.0f}", f"{v['median_iterations']:.0f}",
         f"{v['speedup_vs_scipy']:.1f}x" if m != PEER and "speedup_vs_scipy" in v else "",
     ] for m, v in summary.items()), left=2)

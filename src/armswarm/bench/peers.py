@@ -24,9 +24,11 @@ test suite needs none of them:
   the goal position with the orientation the tip has at the try's random start (as its own retries
   do, the first start is any random state, the next ones random collision-free states) and accepts
   any orientation (``max_rotation_error = inf``).
-* ``dls-restarts`` and ``scipy-de``: :func:`armswarm.bench.ik.dls_restarts` and
-  :func:`armswarm.bench.ik.scipy_de`, called as ``armswarm bench ik`` calls them (on the convex-hull
-  search robot), position goals only.
+* ``dls-restarts`` (:func:`dls_restarts`): random-restart damped-least-squares IK on Pinocchio, joint
+  limits by clipping, collision checked only after convergence (what most Python toolkits do), at
+  most 50 restarts; ``scipy-de`` (:func:`scipy_de`): ``scipy.optimize.differential_evolution
+  (vectorized=True)`` on armswarm's goal objective. Both on the convex-hull search robot, position
+  goals only.
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..goal import Goal
+from ..objective import GoalObjective
+from ..robot import Robot
 from ..scene import Box, Scene, Sphere
 
 _CACHE = Path(tempfile.gettempdir()) / "armswarm-peers"
@@ -301,7 +306,44 @@ class PyroboplanPeer:
         return None, False, None
 
 
-# ------------------------------------------------------------------------- armswarm's bench ik peers
+# ------------------------------------------------------------------------- baselines on armswarm's robot
+def dls_restarts(robot: Robot, scene: Scene, goal: np.ndarray, tol: float, rng: np.random.Generator,
+                 restarts: int = 50, steps: int = 100) -> tuple[np.ndarray, bool]:
+    """Random-restart DLS IK, collision checked after convergence. Returns (q, success)."""
+    best = None
+    for _ in range(restarts):
+        q = rng.uniform(robot.lower, robot.upper)
+        for _ in range(steps):
+            e = goal - robot.fk(q)
+            if np.linalg.norm(e) <= tol:
+                break
+            J = robot.tip_jacobian(q)[:3]
+            q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e), robot.lower, robot.upper)
+        if np.linalg.norm(goal - robot.fk(q)) <= tol:
+            best = q
+            if not robot.in_collision(q, scene):
+                return q, True
+    return (best if best is not None else q), False
+
+
+def scipy_de(robot: Robot, scene: Scene, goal: np.ndarray, tol: float, seed: int) -> tuple[np.ndarray, bool, int]:
+    from scipy.optimize import differential_evolution
+
+    objective = GoalObjective(robot.collision_world(scene), Goal.parse(goal, reach=robot.reach, tol=tol))
+
+    def stop(intermediate_result) -> bool:  # scipy passes an OptimizeResult to a parameter of this name
+        return intermediate_result.fun <= tol
+
+    res = differential_evolution(lambda X: objective(np.ascontiguousarray(X.T)),
+                                 np.column_stack([robot.lower, robot.upper]), popsize=max(1, 60 // robot.nq),
+                                 maxiter=500, tol=0, atol=0, polish=False, vectorized=True, updating="deferred",
+                                 seed=np.random.default_rng(seed), callback=stop)
+    q = np.asarray(res.x)
+    ok = float(np.linalg.norm(robot.fk(q) - goal)) <= tol and not robot.in_collision(q, scene)
+    return q, ok, objective.n_evals
+
+
+
 class DlsRestartsPeer:
     name = "dls-restarts"
     supports = ("position",)
@@ -315,8 +357,6 @@ class DlsRestartsPeer:
         self.scene = scene
 
     def solve(self, goal, seed: int):
-        from .ik import dls_restarts
-
         q, ok = dls_restarts(self.searcher, self.scene, np.asarray(goal, dtype=float), self.tol,
                              np.random.default_rng(seed))
         return q, ok, None
@@ -326,8 +366,6 @@ class ScipyDePeer(DlsRestartsPeer):
     name = "scipy-de"
 
     def solve(self, goal, seed: int):
-        from .ik import scipy_de
-
         return scipy_de(self.searcher, self.scene, np.asarray(goal, dtype=float), self.tol, seed)
 
 

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
+from ..bench.ik import ALL_SYSTEMS, SYSTEMS
+from ..clutter import FAMILIES
 from ..optim import METHODS
-from .common import EXIT_OK, add_output_args, show_progress, swarm_tol_arg
+from .common import EXIT_OK, add_output_args, positive_int, show_progress
 
 
 def run_paper(args: argparse.Namespace) -> int:
@@ -32,16 +35,18 @@ def run_paper(args: argparse.Namespace) -> int:
 def run_ik(args: argparse.Namespace) -> int:
     from ..bench import ik
 
-    rows = ik.run(args.robot, args.scene, args.targets, tol=args.tol, swarm_tol=args.swarm_tol, seed=args.seed,
-                  methods=args.methods, progress=show_progress(args))
-    paths = ik.write_outputs(rows, args.out)
-    summary = ik.summarise(rows)
+    systems = ik.available_systems(args.systems)
+    rows = ik.run(args.robot, args.families, args.targets, args.mode, args.tol, args.rot_tol, systems, args.seed,
+                  variants=args.variants, cache_dir=Path(args.out) / "targets", progress=show_progress(args))
+    stem = f"ik_{Path(args.robot).stem}_{args.mode}"
+    title = (f"{args.robot}, {args.mode} goals, {args.targets} targets per family, tol {args.tol:g}"
+             + (f", rot_tol {args.rot_tol:g}" if args.mode == "pose" else ""))
+    paths = ik.write_outputs(rows, args.out, stem, title)
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps({"summary": ik.summarise(rows), **{k: str(v) for k, v in paths.items()}}))
     else:
-        print(f"{args.targets} targets, {args.robot} in {args.scene}, tol {args.tol} (position)\n")
-        print(ik.markdown(summary))
-        print("\nwritten: " + ", ".join(str(p) for p in paths.values()))
+        print(paths["md"].read_text())
+        print("written: " + ", ".join(str(p) for p in paths.values()))
     return EXIT_OK
 
 
@@ -62,18 +67,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_output_args(bp)
     bp.set_defaults(func=run_paper)
 
-    bi = b.add_parser("ik", help="collision-free IK on a real arm against peers",
-                      description="Targets are tips of random collision-free configurations; each method and "
-                                  "peer solves every target; successes are re-checked on exact meshes.")
-    bi.add_argument("--robot", default="panda", help="named robot (see `armswarm robots`)")
-    bi.add_argument("--scene", default="shelf", help="named scene or a .toml/.json file")
-    bi.add_argument("--targets", type=int, default=1000)
+    bi = b.add_parser("ik", help="collision-free IK in cluttered scenes against peers",
+                      description="Targets are tips (position mode) or poses (pose mode) of random configurations "
+                                  "free on the exact geometry with the tip in each clutter family's target region; "
+                                  "armswarm and its peers solve every target, interleaved; every claimed success is "
+                                  "re-checked by an independent exact-geometry model.")
+    bi.add_argument("--robot", default="panda", help="named robot (see `armswarm robots`) or a URDF path")
+    bi.add_argument("--families", nargs="+", default=list(FAMILIES), choices=FAMILIES)
+    bi.add_argument("--mode", default="position", choices=("position", "pose"))
+    bi.add_argument("--targets", type=positive_int, default=50, help="targets per family")
+    bi.add_argument("--variants", type=int, default=5, help="seeded scene variants per family (0: canonical)")
     bi.add_argument("--tol", type=float, default=1e-3, help="position tolerance (m)")
-    bi.add_argument("--swarm-tol", type=swarm_tol_arg, default="auto", metavar="auto|tol|COST",
-                    help="goal cost at which the swarm hands over to the polish (default auto: reach / 10)")
+    bi.add_argument("--rot-tol", type=float, default=0.01, help="orientation tolerance in pose mode (rad)")
     bi.add_argument("--seed", type=int, default=0)
-    bi.add_argument("--methods", nargs="+", default=["pso-c", "qpso-c", "de-best", "dls-restarts", "scipy-de"],
-                    choices=[*METHODS, "de-best", "dls-restarts", "scipy-de"])
-    bi.add_argument("--out", default="bench-out", help="folder for CSV, JSON and PNG")
+    bi.add_argument("--systems", nargs="+", default=list(SYSTEMS), choices=ALL_SYSTEMS,
+                    help="armswarm (defaults), armswarm-swarm (strategy=swarm) and peers; peers that are not "
+                         "installed are left out")
+    bi.add_argument("--out", default="bench-out", help="folder for CSV, Markdown and PNG")
     add_output_args(bi)
     bi.set_defaults(func=run_ik)
