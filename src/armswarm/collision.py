@@ -263,36 +263,6 @@ class CollisionWorld:
         """One configuration, unchecked: ``q`` must be a finite (nq,) float array inside the limits."""
         return self.collide_one(q if self._convert is None else self._convert(q[None, :])[0])
 
-    def near_pairs(self, q: np.ndarray, margin: float) -> tuple[np.ndarray, list[tuple[int, int, np.ndarray,
-                                                                                         np.ndarray, np.ndarray]]]:
-        """Unchecked, one configuration: every pair closer than ``margin`` (signed distance; negative =
-        penetration), as ``(distances (k,), [(joint 1, joint 2, point 1, point 2, normal), ...])``.
-
-        Points are the pair's nearest (or deepest) points in the world frame, point 1 on the robot
-        geometry, point 2 on the obstacle (joint 2 = 0) or on the other link; ``normal`` points from
-        geometry 1 to geometry 2, so moving point 1 along ``-normal`` increases the distance. The
-        joint placements of this configuration are left in :attr:`data` (``data.oMi``).
-        """
-        if self.n_pairs == 0:
-            return np.empty(0), []
-        q_pin = q if self._convert is None else self._convert(q[None, :])[0]
-        pin.computeDistances(self.model, self._data, self.geometry, self._gdata, q_pin)
-        objects, results = self.geometry.geometryObjects, self._gdata.distanceResults
-        distances, near = [], []
-        for k, pair in enumerate(self.geometry.collisionPairs):
-            result = results[k]
-            d = result.min_distance
-            if d < margin:
-                distances.append(d)
-                near.append((objects[pair.first].parentJoint, objects[pair.second].parentJoint,
-                             result.getNearestPoint1(), result.getNearestPoint2(), result.normal))
-        return np.array(distances), near
-
-    @property
-    def data(self) -> pin.Data:
-        """The kinematic data of the world's last query."""
-        return self._data
-
     # ----------------------------------------------------------------- Pinocchio configurations
     def _get_pool(self) -> pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager:
         if self._pool is None:

@@ -5,10 +5,6 @@
 * :func:`polish`: the same from a collision-free configuration, keeping only steps that stay
   collision-free in the world, so the result is never worse than the start and never colliding
   when the start was free;
-* :func:`push_out`: from a configuration on the goal (tip on target) that collides, move along the
-  goal's self-motion manifold out of collision: the tip task is solved first and the signed
-  distances of the pairs in (or near) contact are raised in its null space, with their gradients
-  from coal's nearest points and normals.
 
 A step is kept only when it lowers the goal cost (Levenberg-Marquardt style damping otherwise). A
 joint stopped by its limit leaves the step (clipping alone would turn the quadratic convergence into
@@ -208,58 +204,6 @@ def polish(world: CollisionWorld, goal: Goal, q: np.ndarray, *, target: float | 
     # near the goal already: a small first damping keeps the quadratic convergence
     q, cost, _ = _levenberg_marquardt(robot, goal, q, target, max_steps, world.collides, 1e-3 * robot.reach)
     return q, cost
-
-
-def _point_jacobians(model: pin.Model, data: pin.Data, joint: int, point: np.ndarray) -> np.ndarray:
-    """(3, nv) linear Jacobian of a point fixed to ``joint`` (world frame; 0 for the universe), after
-    ``computeJointJacobians`` on ``data``."""
-    if joint == 0:
-        return np.zeros((3, model.nv))
-    J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
-    r = point - data.oMi[joint].translation  # v_p = v_o + w x r = v_o - [r]x w
-    return J[:3] - np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]) @ J[3:]
-
-
-def push_out(world: CollisionWorld, goal: Goal, q: np.ndarray, *, clearance: float | None = None,
-             max_steps: int = 30) -> tuple[np.ndarray | None, int]:
-    """Move ``q`` (tip on the goal) along the goal's self-motion manifold until it is collision-free.
-
-    Each step solves the tip task by damped least squares and, in its null space, raises the signed
-    distance of every pair closer than ``clearance`` (default :data:`PUSH_CLEARANCE_PER_REACH` x the
-    reach) towards ``clearance``; any point of the arm moves at most :data:`PUSH_STEP_PER_REACH` x
-    the reach per step. Returns (a collision-free configuration or None, steps taken).
-    """
-    robot = world.robot
-    model, reach = robot.model, robot.reach
-    want = PUSH_CLEARANCE_PER_REACH * reach if clearance is None else clearance
-    cap = PUSH_STEP_PER_REACH * reach
-    radii, lower, upper = robot.motion_radii, robot.lower, robot.upper
-    eye = np.eye(robot.nq)
-    damping = 1e-3 * reach
-    q = np.array(q, dtype=float)
-    for step in range(1, max_steps + 1):
-        distances, near = world.near_pairs(q, want)
-        if not near:
-            return (q, step) if not world.collides(q) else (None, step)
-        data = world.data
-        pin.computeJointJacobians(model, data, q if not robot._unbounded else robot.to_pinocchio(q[None, :])[0])
-        G = np.empty((len(near), robot.nq))
-        for i, (j1, j2, p1, p2, normal) in enumerate(near):
-            G[i] = normal @ (_point_jacobians(model, data, j2, p2) - _point_jacobians(model, data, j1, p1))
-        rotation, position, tip_jacobian = robot.pose_jacobian(q)
-        J = goal.jacobian_rows(tip_jacobian)
-        residual = goal.residual_at(rotation, position)
-        A = J @ J.T
-        A.flat[::len(A) + 1] += damping * damping
-        J_pinv = J.T @ np.linalg.inv(A)
-        dq_task = J_pinv @ residual
-        N = eye - J_pinv @ J
-        dq = dq_task + N @ dls_step(G @ N, (want - distances) - G @ dq_task, damping)
-        moved = float(np.abs(dq) @ radii)
-        if moved > cap:
-            dq *= cap / moved
-        q = np.minimum(np.maximum(q + dq, lower), upper)
-    return None, max_steps
 
 
 def dls_step(J: np.ndarray, residual: np.ndarray, damping: float) -> np.ndarray:

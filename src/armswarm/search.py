@@ -39,7 +39,6 @@ from .optim.base import IterState, as_generator
 from .problem import Problem
 from .refine import (
     DISTINCT_RAD,
-    PUSH_CLEARANCE_PER_REACH,
     distinct_members,
     goal_errors,
     polish,
@@ -64,6 +63,8 @@ ROUND_SEEDS = 256
 # each member onto the goal before it is evaluated.
 MANIFOLD_POP_SIZE = 16
 PROJECTION_STEPS = 4
+# Its members' cost counts the shortfall of clearance below this, per unit of reach (2 mm on a Panda).
+MANIFOLD_CLEARANCE_PER_REACH = 2e-3
 # Seeds of the extra local solves a path asks for when it cannot reach the first goal configurations.
 SPARE_SEEDS = 64
 # A local solve has converged when its goal cost is below this fraction of the goal's tolerance cost.
@@ -189,25 +190,24 @@ def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) ->
             return found
     # rounds of the swarm on the manifold and of more uniform seeds, until an answer, the deadline,
     # or both budgets (the swarm's max_iter in all, LATE_SEEDS) are spent
-    iterations_left, seeds_left = problem.settings.swarm.max_iter, LATE_SEEDS
+    iterations_left, batches_left = problem.settings.swarm.max_iter, LATE_SEEDS // LOCAL_BATCHES[-1]
     found = None
-    while time.perf_counter() <= deadline and (iterations_left > 0 or seeds_left > 0):
+    while time.perf_counter() <= deadline and (iterations_left > 0 or batches_left > 0):
         if iterations_left > 0:
             found = _swarm_on_manifold(problem, rng, deadline, converged, tally, min(ROUND_ITERATIONS, iterations_left))
-            iterations_left -= found.swarm.n_iter if found.swarm is not None else iterations_left
             if found.found_by:
                 return found
-        for _ in range(min(seeds_left, ROUND_SEEDS) // LOCAL_BATCHES[-1]):
+            iterations_left -= max(found.swarm.n_iter, 1)
+        for _ in range(min(batches_left, ROUND_SEEDS // LOCAL_BATCHES[-1])):
             if time.perf_counter() > deadline:
                 break
-            seeds_left -= LOCAL_BATCHES[-1]
-            late = _solve_seeds(problem, rng.uniform(robot.lower, robot.upper, size=(LOCAL_BATCHES[-1], robot.nq)),
-                                converged, tally, rng)
+            batches_left -= 1
+            seeds = rng.uniform(robot.lower, robot.upper, size=(LOCAL_BATCHES[-1], robot.nq))
+            late = _solve_seeds(problem, seeds, converged, tally, rng)
             if late is not None:
                 if found is not None:
                     late.swarm, late.best_per_iteration = found.swarm, found.best_per_iteration
                 return late
-        seeds_left = min(seeds_left, LATE_SEEDS) if seeds_left >= LOCAL_BATCHES[-1] else 0
     if found is None:  # out of time before the swarm ran: the closest configurations seen
         found = _unfinished(problem, tally, None, [], out_of_time=True)
     found.stopped_by_budget = found.stopped_by_budget or time.perf_counter() > deadline
@@ -244,7 +244,10 @@ def _nearest_free_samples(problem: Problem, count: int) -> np.ndarray:
     distance = goal.position_errors(poses[:, :3, 3])
     if goal.is_pose:
         distance = goal.cost(distance, rotation_angle(goal.rotation, poses[:, :3, :3]))
-    return samples[np.argsort(distance, kind="stable")[:count]]
+    if count < len(distance):  # the count nearest, then in order (ties by index: the same on every machine)
+        near = np.argpartition(distance, count - 1)[:count]
+        return samples[near[np.lexsort((near, distance[near]))]]
+    return samples[np.argsort(distance, kind="stable")]
 
 
 def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _Tally,
@@ -288,7 +291,7 @@ def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: flo
     ``deadline`` or after the swarm's ``max_iter``."""
     settings, goal, world = problem.settings, problem.goal, problem.search
     robot = world.robot
-    objective = ManifoldObjective(world, goal, PUSH_CLEARANCE_PER_REACH * robot.reach)
+    objective = ManifoldObjective(world, goal, MANIFOLD_CLEARANCE_PER_REACH * robot.reach)
     band = problem.singularity_band_rad
     paper_repair = singularity_repair(robot.lower, robot.upper, band) if band else None
 
