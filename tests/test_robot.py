@@ -310,3 +310,26 @@ def test_the_bundled_dh_arms_are_what_their_generator_writes():
     for name, text in expected.items():
         body = re.sub(r"<!--.*?-->\n", "", robot_path(name).read_text(), flags=re.S)
         assert body.strip() == text.strip(), name
+
+
+def test_a_capsule_deep_in_a_box_is_a_collision_for_every_query():
+    """coal 3.0.3 misses this penetration when a collision request computes no contact; the worlds ask for
+    contacts. Independent oracle: the centre of the capsule's axis lies inside the box."""
+    import pinocchio as pin
+
+    from armswarm.clutter import clutter_scene
+
+    kinova = aw.load_robot("kinova")
+    scene = clutter_scene("enclosure", 594238, robot=kinova)
+    q = np.array([-2.8021424258917338, -0.98998881898801794, 1.9294642231261609, 1.0650461286415835,
+                  0.5056561167004745, 1.6428820723578537, 1.0840288030851064])
+    world = kinova.collision_world(scene)
+    data, gdata = world.model.createData(), pin.GeometryData(world.geometry)
+    pin.updateGeometryPlacements(world.model, data, world.geometry, gdata, kinova.to_pinocchio(q[None])[0])
+    capsule = world.geometry.getGeometryId("link6_0")
+    box = next(i for i, o in enumerate(world.geometry.geometryObjects) if "enclosure-top" in o.name)
+    centre = gdata.oMg[box].actInv(gdata.oMg[capsule].translation)
+    assert np.all(np.abs(centre) < world.geometry.geometryObjects[box].geometry.halfSide)
+    assert world.in_collision(q) and world.collides(q)
+    assert world.any_in_collision(q[None]) and kinova.in_collision(q, scene)
+    assert kinova.clearance(q, scene) < -0.1

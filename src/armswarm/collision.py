@@ -190,10 +190,14 @@ class CollisionWorld:
         self.n_pairs = len(geometry.collisionPairs)
         self._data = model.createData()
         self._gdata = pin.GeometryData(geometry)
-        if self.margin > 0:
-            for k, pair in enumerate(geometry.collisionPairs):
+        for k, pair in enumerate(geometry.collisionPairs):
+            request = self._gdata.collisionRequests[k]
+            # with contacts, coal runs EPA on a penetration; without, coal 3.0.3 misses some deep
+            # capsule-box penetrations (a search that tries thousands of configurations finds them)
+            request.enable_contact = True
+            if self.margin > 0:
                 both_robot = pair.second < self.n_robot_geoms
-                self._gdata.collisionRequests[k].security_margin = self.margin * (2.0 if both_robot else 1.0)
+                request.security_margin = self.margin * (2.0 if both_robot else 1.0)
         self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
         self.broadphase = _boxes_have_volume(geometry)
         self._convert = robot.to_pinocchio if model.nq != model.nv else None  # continuous joints: (cos, sin)
@@ -272,16 +276,16 @@ class CollisionWorld:
                         self.model, self.geometry, self.threads)
                 except (RuntimeError, ValueError):  # coal refused a bounding volume: check every pair
                     self.broadphase = False
-                else:
-                    if self.margin > 0:  # the pool's own datas get the margins; the tree reads them
-                        margins = [r.security_margin for r in self._gdata.collisionRequests]
-                        for gdata in pool.getGeometryDatas():
-                            for request, margin in zip(gdata.collisionRequests, margins):
-                                request.security_margin = margin
+                else:  # the pool's own datas get the requests (margins, contacts); the tree reads them
+                    margins = [r.security_margin for r in self._gdata.collisionRequests]
+                    for gdata in pool.getGeometryDatas():
+                        for request, margin in zip(gdata.collisionRequests, margins):
+                            request.security_margin = margin
+                            request.enable_contact = True
                     self._pool = pool
             if self._pool is None:
                 self._pool = pin.GeometryPool(self.model, self.geometry, self.threads)
-                self._pool.update(self._gdata)  # the pool's datas carry the same requests (margins)
+                self._pool.update(self._gdata)  # the pool's datas carry the same requests (margins, contacts)
         return self._pool
 
     def collide(self, q_pin: np.ndarray) -> np.ndarray:

@@ -30,15 +30,23 @@ class Verdict:
     rotation_error: float
     collides: bool
     within_limits: bool
+    clearance: float
 
     def ok(self, problem: Problem) -> bool:
         return problem.goal.met(self.error, self.rotation_error) and not self.collides and self.within_limits
 
 
 def verify(problem: Problem, q: np.ndarray) -> Verdict:
-    """Tip errors, collision (exact geometry) and limits of ``q``, computed afresh."""
+    """Tip errors, collision and limits of ``q``, computed afresh.
+
+    Collision-free needs two opinions: the collision check on the exact geometry, and a positive
+    signed distance on the search geometry (which contains the exact one: ``clearance``), so that a
+    contact one routine misses does not pass.
+    """
     error, rotation_error = goal_errors(problem.robot, problem.goal, q)
-    return Verdict(error, rotation_error, bool(problem.exact.in_collision(q)), bool(problem.robot.within_limits(q)))
+    clearance = float(problem.search.clearance(q))
+    collides = bool(problem.exact.in_collision(q)) or not clearance > 0
+    return Verdict(error, rotation_error, collides, bool(problem.robot.within_limits(q)), clearance)
 
 
 def _tolerances(problem: Problem) -> str:
@@ -111,7 +119,7 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, path_info: Path
     return Plan(
         success=success, status=status, message=message, q=q, error=error,
         # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
-        clearance=float(problem.search.clearance(q)),
+        clearance=verdict.clearance,
         iterations=iterations, evaluations=found.evaluations, time_s=time.perf_counter() - started,
         history=history, method=problem.settings.method, goal=goal.position, tol=goal.tol,
         start=problem.start, swarm_error=swarm_error, swarm_time_s=0.0 if result is None else result.time_s,

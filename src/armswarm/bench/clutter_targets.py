@@ -76,6 +76,11 @@ def sample_targets(robot: Robot, scene: Scene, n: int, seed: int, *, robot_name:
                      robot.fk_pose(Q).reshape(-1, 4, 4), sampled, in_region, count)
 
 
+# Bumped when what "collision-free" means to the sampler changes, so older cached sets are redrawn
+# (2: collision checks compute contacts, which catches penetrations coal 3.0.3 otherwise misses).
+SAMPLER_VERSION = 2
+
+
 def scene_fingerprint(scene: Scene) -> str:
     return json.dumps(scene.to_dict(), sort_keys=True)
 
@@ -88,14 +93,16 @@ def load_or_sample(robot: Robot, scene: Scene, n: int, seed: int, cache_dir: str
     path = Path(cache_dir) / f"{name}_{scene.name}_seed{int(seed)}.npz"
     if path.is_file():
         with np.load(path, allow_pickle=False) as z:
-            same = (str(z["scene_json"]) == scene_fingerprint(scene) and str(z["robot"]) == name
+            same = (int(z["version"]) == SAMPLER_VERSION if "version" in z.files else False) and (
+                    str(z["scene_json"]) == scene_fingerprint(scene) and str(z["robot"]) == name
                     and list(z["joint_names"]) == list(robot.joint_names) and len(z["Q"]) >= n)
             if same:
                 return TargetSet(name, scene.name, int(seed), z["Q"][:n], z["tips"][:n], z["poses"][:n],
                                  int(z["sampled"]), int(z["in_region"]), int(z["found"]))
     targets = sample_targets(robot, scene, n, seed, robot_name=name)
     path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(path, Q=targets.Q, tips=targets.tips, poses=targets.poses, seed=int(seed), robot=name,
+    np.savez(path, version=SAMPLER_VERSION, Q=targets.Q, tips=targets.tips, poses=targets.poses, seed=int(seed),
+             robot=name,
              scene=scene.name, scene_json=scene_fingerprint(scene), joint_names=np.array(robot.joint_names),
              region_center=np.array(scene.region.center), region_size=np.array(scene.region.size),
              sampled=targets.sampled, in_region=targets.in_region, found=targets.found)

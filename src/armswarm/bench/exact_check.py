@@ -50,6 +50,10 @@ class ExactPoseChecker:
             geometry.addCollisionPair(pin.CollisionPair(geometry.getGeometryId(a), geometry.getGeometryId(b)))
         self.geometry = geometry
         self.data, self.gdata = model.createData(), pin.GeometryData(geometry)
+        for request in self.gdata.collisionRequests:
+            # with contacts coal runs EPA on a penetration; without, coal 3.0.3 misses some deep
+            # capsule-box penetrations (one armswarm answer in 125 Kinova pose goals slipped through so)
+            request.enable_contact = True
         self.frame = model.getFrameId(robot.tip)
         self.limit_slack = limit_slack
 

@@ -238,6 +238,29 @@ def start_awareness(robot_name: str = "panda", n: int = 50, seed: int = 0, offse
             "p95_max_joint_change_deg": float(np.percentile(moves, 95))}
 
 
+def free_space_poses(robot_name: str = "panda", n: int = 1000, seed: int = 0) -> dict:
+    """Pose goals (1 mm, 0.01 rad) of random collision-free configurations, no obstacles: success
+    (re-checked by the independent exact checker), median and p95 time."""
+    from ..scene import Scene
+
+    robot = load_robot(robot_name)
+    checker = ExactPoseChecker(robot, Scene())
+    rng = np.random.default_rng(seed)
+    times, verified, claimed = [], 0, 0
+    while len(times) < n:
+        q = rng.uniform(robot.lower, robot.upper)
+        if robot.in_collision(q):
+            continue
+        pose = robot.fk_pose(q)
+        started = time.perf_counter()
+        p = plan(robot, pose, tol=1e-3, rot_tol=0.01, seed=len(times), path=False)
+        times.append(time.perf_counter() - started)
+        claimed += p.success
+        verified += p.success and checker.check(p.q, pose, 1e-3, 0.01).ok
+    return {"robot": robot_name, "goals": n, "claimed": claimed, "verified": verified,
+            "median_ms": float(np.median(times) * 1e3), "p95_ms": float(np.percentile(times, 95) * 1e3)}
+
+
 def failure_speed(robot_name: str = "panda", n: int = 200, seed: int = 0, budget_s: float = 0.2) -> dict:
     """How fast ``plan()`` says no: ``n`` goals beyond the reach (wall time of the whole batch and the
     median per goal), and goals inside a sealed box (no collision-free answer exists) with a time
