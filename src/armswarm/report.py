@@ -60,7 +60,7 @@ def _tried(problem: Problem, found: SearchResult) -> str:
     if found.local_solves:
         parts.append(f"{found.local_solves} local solve{'s' if found.local_solves > 1 else ''}")
     if found.swarm is not None:
-        parts.append(f"{found.swarm.n_iter} iterations of {problem.settings.method}")
+        parts.append(f"{found.iterations} iterations of {problem.settings.method}")
     return " and ".join(parts) or "no search"
 
 
@@ -69,7 +69,7 @@ def _found_how(problem: Problem, found: SearchResult) -> str:
         return "by a local solve from the start"
     if found.found_by == "seeds":
         return f"by local solves from seeds ({found.local_solves} solves)"
-    return f"after {found.swarm.n_iter} iterations" + ("" if not found.local_solves else
+    return f"after {found.iterations} iterations" + ("" if not found.local_solves else
                                                         f" of the swarm ({found.local_solves} local solves first)")
 
 
@@ -114,7 +114,7 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, path_info: Path
         swarm_success = goal.met(swarm_error, swarm_rotation_error) and not problem.exact.in_collision(found.q_swarm)
     else:
         swarm_error, swarm_success = math.nan, False
-    iterations = 0 if result is None else result.n_iter
+    iterations = found.iterations
     history = np.array([problem.goal.cost(error, rotation_error)]) if result is None else result.history
     return Plan(
         success=success, status=status, message=message, q=q, error=error,

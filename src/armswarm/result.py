@@ -42,8 +42,9 @@ class Plan:
         evaluations: configurations evaluated by the search (local-solver steps, collision checks,
             the swarm's objective).
         time_s: wall time of the whole plan (search, polish, path, checks) in seconds.
-        history: (iterations + 1,) the swarm's best cost per iteration (without a swarm: the answer's
-            goal cost).
+        history: the swarm's best cost per iteration, 0 first: (iterations + 1,) with
+            ``strategy="swarm"``; with ``"auto"``, of the swarm's last round (without a swarm: the
+            answer's goal cost).
         found_by: how the answer was found: ``"start"`` (a local solve from the start), ``"seeds"``
             (local solves from other seeds), ``"swarm"``, or ``""`` (no goal configuration found);
             local_solves: the number of local solves run.
@@ -57,7 +58,8 @@ class Plan:
             collision-free (None when no goal configuration or no path was found, or path=False).
         trajectory: the path timed within the joint velocity/acceleration limits (``.t``, ``.q``,
             ``.qd``, ``.sample(dt)``); path_info: how the path was found, its lengths and time.
-        swarm_best: the swarm's best configuration after each iteration, 0 first (the HTML ghosts).
+        swarm_best: the swarm's best configuration after each iteration, 0 first (the HTML ghosts;
+            with ``strategy="auto"``, of the swarm's last round).
     """
 
     success: bool

@@ -1,19 +1,26 @@
-"""The search stage of ``plan()``: a verified-to-be goal configuration, under one time budget.
+"""The search stage of ``plan()``: a goal configuration, under one time budget.
 
 ``strategy="auto"`` (the default) searches cheapest first:
 
 1. a local solve (Levenberg-Marquardt on the tip Jacobian, :func:`~armswarm.refine.solve_local`)
    from the start: on easy goals this is the answer, and the one nearest the start;
-2. batches of local solves from seeds (the user's ``x0``, perturbations of the start, then uniform
-   in the joint box), all of a batch advanced together (:func:`~armswarm.refine.solve_batch`); the
-   solutions that are collision-free are kept, the preferred one (nearest the start, or with the
-   most clearance) wins;
-3. when :data:`LOCAL_SEEDS` seeds found nothing free, the swarm (``method``) takes over with the
-   time left, its population seeded with the goal configurations the local solves reached.
+2. batches of local solves from seeds, each batch advanced together
+   (:func:`~armswarm.refine.solve_batch`): the start with the user's ``x0`` and the search world's
+   free samples whose tips are nearest the goal (:meth:`CollisionWorld.free_samples
+   <armswarm.collision.CollisionWorld.free_samples>`), then perturbations of the start and uniform
+   seeds (:data:`LOCAL_SEEDS` in all). The first pass that brings some onto the goal collision-free
+   wins, the preferred of them (``prefer``: nearest the start, or the most clearance);
+3. rounds of the swarm on the goal's self-motion manifold (``method``'s update rule, a swarm of
+   :data:`MANIFOLD_POP_SIZE`): every member is brought onto the goal by :data:`PROJECTION_STEPS`
+   batched Levenberg-Marquardt steps before it is evaluated, and its cost is the penetration below a
+   small clearance (:class:`~armswarm.objective.ManifoldObjective`), so colliding members still lead
+   the swarm towards the free part of the manifold, where random restarts rarely land. Rounds of
+   :data:`ROUND_ITERATIONS` swarm iterations alternate with :data:`ROUND_SEEDS` more uniform seeds,
+   until an answer, the deadline, or the swarm's ``max_iter`` and :data:`LATE_SEEDS` are spent.
 
 Every answer is finished by the polish (:func:`~armswarm.refine.polish`: damped least squares that
 stays collision-free). A goal beyond the reach gets one local solve, the closest configuration, and
-no search.
+no search. Without an answer, the closest collision-free configuration seen is returned.
 
 ``strategy="swarm"`` (and ``swarm_tol="tol"``, the paper's setting) runs the swarm first, coarse to
 fine: the swarm runs until its best cost is at most the problem's hand-over cost; the polish then
@@ -111,6 +118,7 @@ class SearchResult:
         swarm: the swarm's result where it last stopped, when the swarm ran.
         q_swarm: the swarm's own answer (before the polish), when the swarm ran.
         local_solves: local solves run (from the start and from seeds).
+        iterations: swarm iterations run (over every round of the swarm; 0 without one).
         evaluations: configurations evaluated: local-solver steps, collision checks and the swarm's.
         stopped_by_budget: the time budget ended the search.
         best_per_iteration: the swarm's best configuration after each iteration, 0 first.
@@ -126,6 +134,7 @@ class SearchResult:
     swarm: OptimizeResult | None = None
     q_swarm: np.ndarray | None = None
     local_solves: int = 0
+    iterations: int = 0
     evaluations: int = 0
     stopped_by_budget: bool = False
     best_per_iteration: list[np.ndarray] = field(default_factory=list)
@@ -152,6 +161,7 @@ class _Tally:
 
     solves: int = 0
     evaluations: int = 0
+    iterations: int = 0  # swarm iterations, over every round
     closest: tuple[np.ndarray, float] | None = None  # the configuration nearest the goal (maybe colliding)
     closest_free: tuple[np.ndarray, float] | None = None  # the collision-free one nearest the goal
 
@@ -207,11 +217,12 @@ def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) ->
             if late is not None:
                 if found is not None:
                     late.swarm, late.best_per_iteration = found.swarm, found.best_per_iteration
+                late.iterations = tally.iterations
                 return late
     if found is None:  # out of time before the swarm ran: the closest configurations seen
         found = _unfinished(problem, tally, None, [], out_of_time=True)
     found.stopped_by_budget = found.stopped_by_budget or time.perf_counter() > deadline
-    found.local_solves, found.evaluations = tally.solves, tally.evaluations
+    found.local_solves, found.evaluations, found.iterations = tally.solves, tally.evaluations, tally.iterations
     return found
 
 
@@ -326,9 +337,11 @@ def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: flo
     result = solver.run(max_iter, target=-math.inf, callback=callback)
     tally.evaluations += int(result.n_evals) * (PROJECTION_STEPS + 1)
     tally.solves += int(result.n_evals)
+    tally.iterations += result.n_iter
     if winner:
         found = _finish(problem, winner[0], "swarm", tally)
         found.swarm, found.q_swarm, found.best_per_iteration = result, winner[0], best_per_iteration
+        found.iterations = tally.iterations
         found.spares = lambda: _more_goal_configurations(problem, rng, converged)
         return found
     return _unfinished(problem, tally, result, best_per_iteration, out_of_time[0])
@@ -346,7 +359,7 @@ def _unfinished(problem: Problem, tally: _Tally, result: OptimizeResult | None, 
         q = tally.closest[0] if tally.closest is not None else problem.start
     return SearchResult(q, "", tally.closest_free is not None, False, _collision_weight(problem), swarm=result,
                         q_swarm=None if result is None else np.asarray(result.x), local_solves=tally.solves,
-                        evaluations=tally.evaluations, stopped_by_budget=out_of_time,
+                        iterations=tally.iterations, evaluations=tally.evaluations, stopped_by_budget=out_of_time,
                         best_per_iteration=best_per_iteration)
 
 
@@ -434,5 +447,6 @@ def _swarm_first(problem: Problem, seed: Any, deadline: float, x0: np.ndarray | 
                 if all(np.linalg.norm(m - o) > DISTINCT_RAD for o in others)]
 
     return SearchResult(q, "swarm" if met else "", bool(found_free), polished, float(objective.collision_weight),
-                        swarm=result, q_swarm=q_best, evaluations=int(result.n_evals), stopped_by_budget=out_of_time[0],
+                        swarm=result, q_swarm=q_best, iterations=int(result.n_iter), evaluations=int(result.n_evals),
+                        stopped_by_budget=out_of_time[0],
                         best_per_iteration=best_per_iteration, others=others, spares=spares)

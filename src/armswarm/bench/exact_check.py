@@ -27,27 +27,34 @@ class Verdict:
     ok: bool               # error <= tol, rot_error <= rot_tol (pose), no collision, within limits
 
 
+def independent_model(robot, scene: Scene) -> tuple[pin.Model, pin.GeometryModel]:
+    """A Pinocchio model and collision GeometryModel of ``robot`` among ``scene``'s obstacles, built
+    afresh from the URDF (not armswarm's): the joints armswarm locks locked at their neutral value,
+    every link against every obstacle, and armswarm's self-collision pairs (by name)."""
+    model = pin.buildModelFromUrdf(str(robot.urdf_path))
+    geometry = pin.buildGeomFromUrdf(model, str(robot.urdf_path), pin.COLLISION, package_dirs=list(robot.package_dirs))
+    locked = [j for j in model.names[1:] if j not in robot.joint_names]
+    if locked:
+        model, (geometry,) = pin.buildReducedModel(model, [geometry], [model.getJointId(j) for j in locked],
+                                                   pin.neutral(model))
+    n_robot = geometry.ngeoms
+    for name, obstacle in zip(scene.obstacle_names(), scene.obstacles):
+        for k, (shape, placement) in enumerate(obstacle.pieces()):
+            gid = geometry.addGeometryObject(pin.GeometryObject(f"{name}:{k}", 0, 0, placement, shape))
+            for i in range(n_robot):
+                geometry.addCollisionPair(pin.CollisionPair(i, gid))
+    for a, b in robot.self_collision_pairs:
+        geometry.addCollisionPair(pin.CollisionPair(geometry.getGeometryId(a), geometry.getGeometryId(b)))
+    return model, geometry
+
+
 class ExactPoseChecker:
     """Exact-mesh verdict on one configuration against a position (3,) or pose (4, 4) goal."""
 
     def __init__(self, robot, scene: Scene, limit_slack: float = 1e-9):
-        model = pin.buildModelFromUrdf(str(robot.urdf_path))
-        geometry = pin.buildGeomFromUrdf(model, str(robot.urdf_path), pin.COLLISION,
-                                         package_dirs=list(robot.package_dirs))
-        locked = [j for j in model.names[1:] if j not in robot.joint_names]
-        if locked:
-            model, (geometry,) = pin.buildReducedModel(model, [geometry], [model.getJointId(j) for j in locked],
-                                                       pin.neutral(model))
+        model, geometry = independent_model(robot, scene)
         self.model = model
         self._joints = [model.joints[model.getJointId(j)] for j in robot.joint_names]
-        n_robot = geometry.ngeoms
-        for name, obstacle in zip(scene.obstacle_names(), scene.obstacles):
-            for k, (shape, placement) in enumerate(obstacle.pieces()):
-                gid = geometry.addGeometryObject(pin.GeometryObject(f"{name}:{k}", 0, 0, placement, shape))
-                for i in range(n_robot):
-                    geometry.addCollisionPair(pin.CollisionPair(i, gid))
-        for a, b in robot.self_collision_pairs:
-            geometry.addCollisionPair(pin.CollisionPair(geometry.getGeometryId(a), geometry.getGeometryId(b)))
         self.geometry = geometry
         self.data, self.gdata = model.createData(), pin.GeometryData(geometry)
         for request in self.gdata.collisionRequests:

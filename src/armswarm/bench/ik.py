@@ -223,10 +223,7 @@ def start_awareness(robot_name: str = "panda", n: int = 50, seed: int = 0, offse
     robot = load_robot(robot_name)
     rng = np.random.default_rng(seed)
     moves, ok, from_start = [], 0, 0
-    while len(moves) < n:
-        start = rng.uniform(robot.lower, robot.upper)
-        if robot.in_collision(start):
-            continue
+    for start in _free_configurations(robot, rng, n):
         direction = rng.normal(size=3)
         goal = robot.fk(start) + offset * direction / np.linalg.norm(direction)
         p = plan(robot, goal, start=start, tol=1e-3, seed=len(moves), path=False)
@@ -238,6 +235,16 @@ def start_awareness(robot_name: str = "panda", n: int = 50, seed: int = 0, offse
             "p95_max_joint_change_deg": float(np.percentile(moves, 95))}
 
 
+def _free_configurations(robot, rng: np.random.Generator, n: int):
+    """``n`` uniform configurations free of self-collision, one at a time (for goals in free space)."""
+    found = 0
+    while found < n:
+        q = rng.uniform(robot.lower, robot.upper)
+        if not robot.in_collision(q):
+            found += 1
+            yield q
+
+
 def free_space_poses(robot_name: str = "panda", n: int = 1000, seed: int = 0) -> dict:
     """Pose goals (1 mm, 0.01 rad) of random collision-free configurations, no obstacles: success
     (re-checked by the independent exact checker), median and p95 time."""
@@ -245,12 +252,8 @@ def free_space_poses(robot_name: str = "panda", n: int = 1000, seed: int = 0) ->
 
     robot = load_robot(robot_name)
     checker = ExactPoseChecker(robot, Scene())
-    rng = np.random.default_rng(seed)
     times, verified, claimed = [], 0, 0
-    while len(times) < n:
-        q = rng.uniform(robot.lower, robot.upper)
-        if robot.in_collision(q):
-            continue
+    for q in _free_configurations(robot, np.random.default_rng(seed), n):
         pose = robot.fk_pose(q)
         started = time.perf_counter()
         p = plan(robot, pose, tol=1e-3, rot_tol=0.01, seed=len(times), path=False)

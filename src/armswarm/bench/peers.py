@@ -251,26 +251,12 @@ class PyroboplanPeer:
         self.robot, self.mode, self.tol, self.rot_tol, self.retries = robot, mode, tol, rot_tol, retries
 
     def set_scene(self, scene: Scene) -> None:
-        import pinocchio as pin
+        from .exact_check import independent_model
 
         robot = self.robot
-        model = pin.buildModelFromUrdf(str(robot.urdf_path))
-        geometry = pin.buildGeomFromUrdf(model, str(robot.urdf_path), pin.COLLISION,
-                                         package_dirs=list(robot.package_dirs))
-        locked = [j for j in model.names[1:] if j not in robot.joint_names]
-        if locked:
-            model, (geometry,) = pin.buildReducedModel(model, [geometry], [model.getJointId(j) for j in locked],
-                                                       pin.neutral(model))
+        model, geometry = independent_model(robot, scene)
         if model.nq != robot.nq:
             raise NotImplementedError("the pyroboplan peer needs one coordinate per joint (no continuous joints)")
-        for a, b in robot.self_collision_pairs:
-            geometry.addCollisionPair(pin.CollisionPair(geometry.getGeometryId(a), geometry.getGeometryId(b)))
-        n_robot = geometry.ngeoms
-        for name, obstacle in zip(scene.obstacle_names(), scene.obstacles):
-            for k, (shape, placement) in enumerate(obstacle.pieces()):
-                gid = geometry.addGeometryObject(pin.GeometryObject(f"{name}:{k}", 0, 0, placement, shape))
-                for i in range(n_robot):
-                    geometry.addCollisionPair(pin.CollisionPair(i, gid))
         self.model, self.geometry = model, geometry
         self.data = model.createData()
 

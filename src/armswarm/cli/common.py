@@ -28,30 +28,27 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
 
 
-def swarm_tol_arg(text: str) -> float | str:
-    """``--swarm-tol``: ``auto``, ``tol`` or a number > 0 (see ``swarm_tol`` in :func:`armswarm.plan`)."""
-    if text in ("auto", "tol"):
-        return text
+def _positive_number(text: str, expected: str) -> float:
+    """``text`` as a finite number > 0, else an argparse error saying what was ``expected``."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected auto, tol or a number > 0, got {text!r}") from None
+        value = math.nan
     if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected auto, tol or a number > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
     return value
+
+
+def swarm_tol_arg(text: str) -> float | str:
+    """``--swarm-tol``: ``auto``, ``tol`` or a number > 0 (see ``swarm_tol`` in :func:`armswarm.plan`)."""
+    return text if text in ("auto", "tol") else _positive_number(text, "auto, tol or a number > 0")
 
 
 def time_budget_arg(text: str) -> float | None:
     """``--time-budget``: seconds > 0, or ``none`` (no wall-time bound)."""
     if text.strip().lower() == "none":
         return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0 or none, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a number of seconds > 0 or none, got {text!r}")
-    return value
+    return _positive_number(text, "a number of seconds > 0 or none")
 
 
 def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, swarm_tol_default: str,
