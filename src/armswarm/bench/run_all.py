@@ -167,7 +167,7 @@ over to the damped-least-squares polish as soon as its best collision-free cost 
 
 ![Time per solve in the two-obstacle scene, plan() defaults against scipy DE](docs/paper_speed.png)
 
-Where the time goes in a median default PSO-C solve ({budget["total_ms"]:.2f} ms, {budget["evals"]:.0f}
+Where the time goes in a median swarm-first PSO-C solve ({budget["total_ms"]:.2f} ms, {budget["evals"]:.0f}
 evaluations), from the per-configuration costs measured above at S = 60: forward kinematics
 {budget["fk_ms"]:.2f} ms, collision checks {budget["collide_ms"]:.2f} ms, and {budget["rest_ms"]:.2f} ms for
 everything else (the optimiser's own numpy work, whose cost per iteration is in the optimiser table
