@@ -191,3 +191,14 @@ def test_the_import_graph_has_no_cycle():
         if m not in state:
             visit(m, [])
     assert not {t for t in graph["armswarm.viz.plan_html"] if t.startswith("armswarm.planner")}
+
+
+def test_settings_flatten_to_plain_json_values():
+    import json
+
+    s = aw.PlanSettings.from_options(method="qpso-w", tol=0.01, x0=np.zeros(5), callback=lambda state: False)
+    d = s.to_dict()
+    assert json.loads(json.dumps(d)) == d
+    assert d["method"] == "qpso-w" and d["tol"] == 0.01 and d["x0"] is True and d["callback"] is True
+    assert d["params"] == {"c1": 0.4, "c2": 0.6, "w_start": 0.9, "w_end": 0.4, "w_iters": 100, "qa_share": 0.3}
+    assert set(d) == set(aw.PlanSettings.names())
