@@ -85,9 +85,12 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
     check_start_free(problem)
     found = search_goal_configuration(problem, seed)
     q, path_info, trajectory = found.q, None, None
-    if problem.settings.path and verify(problem, q).ok(problem):
+    verdict = verify(problem, q)
+    if problem.settings.path and verdict.ok(problem):
         q, path_info, trajectory = _path_stage(problem, found, as_generator(seed).spawn(1)[0])
-    return report(problem, found, q, path_info, trajectory, seed, started)
+        if q is not found.q:  # the path went to another goal configuration: check that one
+            verdict = verify(problem, q)
+    return report(problem, found, q, verdict, path_info, trajectory, seed, started)
 
 
 def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator

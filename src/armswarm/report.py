@@ -73,11 +73,11 @@ def _found_how(problem: Problem, found: SearchResult) -> str:
                                                         f" of the swarm ({found.local_solves} local solves first)")
 
 
-def report(problem: Problem, found: SearchResult, q: np.ndarray, path_info: PathResult | None,
+def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdict, path_info: PathResult | None,
            trajectory: Trajectory | None, seed: Any, started: float) -> Plan:
-    """The :class:`Plan` of a search (and its path, if one was planned), with status and message."""
+    """The :class:`Plan` of a search (and its path, if one was planned), with status and message;
+    ``verdict`` is :func:`verify` of ``q``."""
     goal, result = problem.goal, found.swarm
-    verdict = verify(problem, q)
     goal_ok = verdict.ok(problem)
     success = goal_ok and (trajectory is not None or not problem.settings.path)
     error, rotation_error = verdict.error, verdict.rotation_error

@@ -31,6 +31,7 @@ the swarm goes on towards half its best cost, until its iteration budget.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -183,16 +184,14 @@ def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) ->
     tally.saw(q[None], np.array([cost]), steps)
     tally.evaluations += 1
     if cost <= converged and not world.collides(q):
-        found = _finish(problem, q, "start", tally)
-        found.spares = lambda: _more_goal_configurations(problem, rng, converged)
-        return found
+        return _finish(problem, q, "start", tally, rng, converged)
     if problem.beyond_reach:  # no configuration can do better than the stretched arm a local solve finds
         return SearchResult(q, "", not world.collides(q), False, _collision_weight(problem), local_solves=1,
                             evaluations=tally.evaluations)
-    nearest = _nearest_free_samples(problem, 1)
+    nearest = _nearest_free_samples(problem, NEAR_SEEDS)  # the local solves' first seeds and the swarm's
     if len(nearest):
-        tally.closest_free = (nearest[0], float(goal_cost(world, goal, nearest)[0]))
-    for seeds in _seed_batches(problem, rng):
+        tally.closest_free = (nearest[0], float(goal_cost(world, goal, nearest[:1])[0]))
+    for seeds in _seed_batches(problem, rng, nearest):
         if time.perf_counter() > deadline:
             break
         found = _solve_seeds(problem, seeds, converged, tally, rng)
@@ -204,7 +203,8 @@ def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) ->
     found = None
     while time.perf_counter() <= deadline and (iterations_left > 0 or batches_left > 0):
         if iterations_left > 0:
-            found = _swarm_on_manifold(problem, rng, deadline, converged, tally, min(ROUND_ITERATIONS, iterations_left))
+            found = _swarm_on_manifold(problem, rng, deadline, converged, tally, min(ROUND_ITERATIONS, iterations_left),
+                                       nearest)
             if found.found_by:
                 return found
             iterations_left -= max(found.swarm.n_iter, 1)
@@ -226,19 +226,19 @@ def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) ->
     return found
 
 
-def _seed_batches(problem: Problem, rng: np.random.Generator):
-    """The local solves' seeds, batch by batch: the user's ``x0`` and the world's free samples whose
-    tips are nearest the goal; perturbations of the start and uniform seeds; then uniform seeds, up
-    to :data:`LOCAL_SEEDS` in all."""
+def _seed_batches(problem: Problem, rng: np.random.Generator, nearest: np.ndarray):
+    """The local solves' seeds, batch by batch: the user's ``x0`` and ``nearest`` (the world's free
+    samples whose tips are nearest the goal); perturbations of the start and uniform seeds; then
+    uniform seeds, up to :data:`LOCAL_SEEDS` in all."""
     robot = problem.search.robot
     user = np.empty((0, robot.nq)) if problem.settings.swarm.x0 is None else np.atleast_2d(problem.settings.swarm.x0)
-    yield np.concatenate([user, _nearest_free_samples(problem, NEAR_SEEDS)])
+    yield np.concatenate([user, nearest])
     span = np.minimum(robot.upper - robot.lower, 1.0)
     size = LOCAL_BATCHES[0]
     near_start = problem.start + rng.normal(size=(size // 4, robot.nq)) * START_SPREAD * span
     yield np.concatenate([near_start, rng.uniform(robot.lower, robot.upper, size=(size - len(near_start), robot.nq))])
     tried = size
-    for k in range(1, 10**6):
+    for k in itertools.count(1):
         size = LOCAL_BATCHES[min(k, len(LOCAL_BATCHES) - 1)]
         if tried + size > LOCAL_SEEDS:
             return
@@ -286,14 +286,13 @@ def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _
     tally.evaluations += checked[0]
     if pick is None:
         return None
-    found = _finish(problem, X[pick], found_by, tally)
+    found = _finish(problem, X[pick], found_by, tally, rng, converged)
     found.others = free_found
-    found.spares = lambda: _more_goal_configurations(problem, rng, converged)
     return found
 
 
 def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: float, converged: float,
-                       tally: _Tally, max_iter: int) -> SearchResult:
+                       tally: _Tally, max_iter: int, nearest: np.ndarray) -> SearchResult:
     """The swarm (``method``) over the goal's self-motion manifold (module docstring): every member
     it is about to evaluate is first brought onto the goal by :data:`PROJECTION_STEPS` batched
     Levenberg-Marquardt steps (and kept there), and its cost is the penetration below a small
@@ -330,7 +329,7 @@ def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: flo
         return bool(user_callback(state)) if user_callback is not None else False
 
     size = min(settings.swarm.pop_size, MANIFOLD_POP_SIZE)
-    x0 = _nearest_free_samples(problem, size // 2)  # free and near the goal: a good start for the swarm
+    x0 = nearest[: size // 2]  # free and near the goal: a good start for the swarm
     options = settings.swarm.replace(pop_size=size, n_elites=min(settings.swarm.n_elites, (size - 1) // 2),
                                      x0=x0 if len(x0) else None)
     solver = Solver(objective, problem.bounds, seed=rng, repair=onto_goal, options=options)
@@ -339,10 +338,9 @@ def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: flo
     tally.solves += int(result.n_evals)
     tally.iterations += result.n_iter
     if winner:
-        found = _finish(problem, winner[0], "swarm", tally)
+        found = _finish(problem, winner[0], "swarm", tally, rng, converged)
         found.swarm, found.q_swarm, found.best_per_iteration = result, winner[0], best_per_iteration
         found.iterations = tally.iterations
-        found.spares = lambda: _more_goal_configurations(problem, rng, converged)
         return found
     return _unfinished(problem, tally, result, best_per_iteration, out_of_time[0])
 
@@ -385,11 +383,15 @@ def _preferred_order(problem: Problem, free: np.ndarray) -> np.ndarray:
     return np.argsort(np.linalg.norm(free - problem.start, axis=1), kind="stable")
 
 
-def _finish(problem: Problem, q: np.ndarray, found_by: str, tally: _Tally) -> SearchResult:
-    """A collision-free configuration on the goal, polished (it stays free)."""
+def _finish(problem: Problem, q: np.ndarray, found_by: str, tally: _Tally, rng: np.random.Generator,
+            converged: float) -> SearchResult:
+    """A collision-free configuration on the goal, polished (it stays free); should a path find no way
+    to it, more goal configurations come from another batch of local solves (``spares``)."""
     q_fine = polish(problem.search, problem.goal, q)[0] if problem.settings.polish else q
-    return SearchResult(q_fine, found_by, True, not np.array_equal(q_fine, q), _collision_weight(problem),
-                        local_solves=tally.solves, evaluations=tally.evaluations)
+    found = SearchResult(q_fine, found_by, True, not np.array_equal(q_fine, q), _collision_weight(problem),
+                         local_solves=tally.solves, evaluations=tally.evaluations)
+    found.spares = lambda: _more_goal_configurations(problem, rng, converged)
+    return found
 
 
 def _swarm_first(problem: Problem, seed: Any, deadline: float, x0: np.ndarray | None = None) -> SearchResult:
