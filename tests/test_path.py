@@ -84,7 +84,8 @@ def test_sampling_at_a_fixed_rate_keeps_the_motion(planar5):
 def test_a_single_joint_move_is_the_closed_form_trapezoid():
     robot = aw.Robot.planar([1.0, 1.0], limits=math.pi)
     # Move joint 1 by 2 rad at v = 1 rad/s, a = 2 rad/s^2: accelerate 0.5 s (0.25 rad), cruise 1.5 s.
-    traj = Trajectory(np.array([[0.0, 0.0], [2.0, 0.0]]), np.array([1.0, 1.0]), np.array([2.0, 2.0]))
+    traj = Trajectory.stopping_at_waypoints(np.array([[0.0, 0.0], [2.0, 0.0]]), np.array([1.0, 1.0]),
+                                            np.array([2.0, 2.0]))
     assert traj.duration == pytest.approx(0.5 + 1.5 + 0.5)
     q, qd = traj.evaluate(np.array([0.25, 0.5, 1.0, 2.25]))
     np.testing.assert_allclose(q[:, 0], [0.0625, 0.25, 0.75, 2.0 - 0.0625])
@@ -92,19 +93,21 @@ def test_a_single_joint_move_is_the_closed_form_trapezoid():
     assert robot.nq == 2
 
 
-def test_the_fast_segment_check_misses_no_collision_the_certificate_finds(planar5, rng):
+def test_the_proof_never_calls_a_colliding_segment_free_and_the_sampled_check_mostly_agrees(planar5, rng):
     scene = aw.paper_scene(2)
-    motion = MotionChecker(planar5.collision_world(scene), resolution=0.005 * planar5.reach)
-    disagreements = 0
-    for _ in range(60):
+    motion = MotionChecker(planar5.collision_world(scene))
+    disagreements = proven_free = 0
+    for _ in range(80):
         a = rng.uniform(planar5.lower, planar5.upper)
         b = np.clip(a + rng.normal(scale=0.3, size=5), planar5.lower, planar5.upper)
         if planar5.in_collision(np.array([a, b]), scene).any():
             continue
-        fast = motion.segment_free(a, b)
         exact = all(free_2d(q) for q in dense(np.array([a, b]), 500))
-        assert not (fast and not exact)  # conservative: never calls a colliding motion free
-        disagreements += fast != exact
+        proven = motion.certify(np.array([a, b]))[0]
+        assert not (proven and not exact)  # the proof is conservative
+        proven_free += proven
+        disagreements += motion.segment_free(a, b) != exact
+    assert proven_free > 10  # and not vacuous
     assert disagreements < 5
 
 
@@ -215,3 +218,105 @@ def test_segment_samples_come_in_bisection_order_and_the_batch_stops_at_a_collis
         assert planar5.any_in_collision(Q, scene) == bool(planar5.in_collision(Q, scene).any())
         assert planar5.any_in_collision(Q, scene, margin=0.5) == bool(planar5.in_collision(Q, scene, margin=0.5).any())
     assert not planar5.any_in_collision(np.zeros((0, 5)), scene)
+
+
+# ----------------------------------------------------------------------------- timing (toppra and stop)
+toppra_needed = pytest.mark.skipif(not aw.path.toppra_available(), reason="toppra is not installed (the 'path' extra)")
+
+
+def _zigzag():
+    return np.array([np.zeros(5), np.full(5, 0.5), np.array([0.5, -0.2, 0.3, 0.1, 0.0]), np.full(5, -0.3)])
+
+
+@pytest.mark.parametrize("timing", ["stop", pytest.param("toppra", marks=toppra_needed)])
+def test_samples_fall_at_exactly_k_dt_with_the_last_at_the_duration(planar5, timing):
+    traj = Trajectory(_zigzag(), *joint_limits_for_timing(planar5), dt=0.1, timing=timing)
+    k = np.arange(len(traj.t) - 1)
+    np.testing.assert_array_equal(traj.t[:-1], k * 0.1)  # exactly, not duration / (n - 1)
+    assert traj.t[-1] == pytest.approx(traj.duration) and traj.t[-1] - traj.t[-2] <= 0.1 + 1e-12
+    np.testing.assert_allclose(traj.q[0], _zigzag()[0], atol=1e-12)
+    np.testing.assert_allclose(traj.q[-1], _zigzag()[-1], atol=1e-9)
+    assert traj.qd.shape == traj.qdd.shape == traj.q.shape
+
+
+@pytest.mark.parametrize("timing", ["stop", pytest.param("toppra", marks=toppra_needed)])
+@pytest.mark.parametrize("scales", [(1.0, 1.0), (0.5, 0.25)])
+def test_velocity_and_acceleration_stay_within_the_scaled_limits(planar5, timing, scales):
+    v, a = joint_limits_for_timing(planar5, velocity_scale=scales[0], acceleration_scale=scales[1])
+    v_full, a_full = joint_limits_for_timing(planar5)
+    np.testing.assert_allclose(v, v_full * scales[0])
+    np.testing.assert_allclose(a, a_full * scales[1])
+    traj = Trajectory(_zigzag(), v, a, dt=0.01, timing=timing).sample(1e-4)
+    assert np.all(np.abs(traj.qd) <= v * (1 + 1e-9))
+    assert np.all(np.abs(traj.qdd) <= a * (1 + 1e-9))
+    # finite differences, independent of the reported derivatives
+    acc = np.diff(traj.qd, axis=0) / np.diff(traj.t)[:, None]
+    assert np.all(np.abs(acc) <= a * (1 + 1e-6))
+    vel = np.diff(traj.q, axis=0) / np.diff(traj.t)[:, None]
+    assert np.all(np.abs(vel) <= v * (1 + 1e-6))
+    np.testing.assert_allclose(traj.qd[1:-1], 0.5 * (vel[1:] + vel[:-1]), atol=1e-3 * v.max())
+
+
+@toppra_needed
+def test_toppra_passes_through_waypoints_without_stopping_and_is_faster(planar5):
+    limits = joint_limits_for_timing(planar5)
+    arc = np.array([[np.cos(u), np.sin(u), 0.5 * u, 0.0, -0.2 * u] for u in np.linspace(0, 1.5, 8)])  # gentle bends
+    smooth = Trajectory(arc, *limits, timing="toppra")
+    stop = Trajectory(arc, *limits, timing="stop")
+    assert smooth.timing == "toppra" and stop.timing == "stop"
+    assert smooth.duration < stop.duration
+    speeds = np.linalg.norm(smooth.qd, axis=1)
+    assert speeds[len(speeds) // 2] > 0  # moving mid-way; the stop timing rests at each waypoint
+    assert speeds[0] == 0 and speeds[-1] == 0
+
+
+def test_scales_outside_0_1_are_refused(planar5):
+    for bad in (0.0, 1.5, float("nan"), True):
+        with pytest.raises(aw.InvalidInputError, match="velocity_scale"):
+            joint_limits_for_timing(planar5, velocity_scale=bad)
+        with pytest.raises(aw.InvalidInputError, match="velocity_scale"):
+            aw.plan(planar5, (22, 22), velocity_scale=bad)
+
+
+def test_the_trajectory_dict_is_shaped_like_a_joint_trajectory(planar5):
+    traj = Trajectory(_zigzag(), *joint_limits_for_timing(planar5), dt=0.5, timing="stop")
+    d = traj.to_dict(planar5.joint_names)
+    assert d["joint_names"] == list(planar5.joint_names)
+    assert len(d["points"]) == len(traj.t)
+    first, last = d["points"][0], d["points"][-1]
+    assert set(first) == {"positions", "velocities", "accelerations", "time_from_start"}
+    assert first["time_from_start"] == 0.0 and last["time_from_start"] == pytest.approx(traj.duration)
+    np.testing.assert_allclose(last["positions"], _zigzag()[-1], atol=1e-12)
+
+
+def test_the_timed_motion_is_proven_as_executed(planar5):
+    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=START_BEHIND_OBSTACLE_1, seed=0)
+    assert p.success
+    traj = p.trajectory
+    assert all(free_2d(q) for q in traj.sample(1e-3).q)  # independent 2-D check of the executed motion
+
+
+# ----------------------------------------------------------------------------- padding
+def test_padding_keeps_the_goal_and_the_whole_path_that_far_from_the_obstacles(planar5):
+    scene = aw.paper_scene(2)
+    padding = 1.0
+    p = aw.plan(planar5, (22, 22), scene, start=START_BEHIND_OBSTACLE_1, seed=0, padding=padding)
+    assert p.success, p.message
+    robot_world = planar5.collision_world(scene, self_collision=False)
+    # an independent measure: exact distance of the links to the obstacles, without self pairs or padding
+    along = robot_world.clearance(p.trajectory.sample(1e-3).q)
+    assert along.min() >= padding - 1e-9
+    unpadded = aw.plan(planar5, (22, 22), scene, start=START_BEHIND_OBSTACLE_1, seed=0)
+    assert robot_world.clearance(unpadded.trajectory.sample(1e-3).q).min() < padding  # the padding mattered
+
+
+def test_padding_that_cannot_be_kept_is_an_honest_failure(planar5):
+    # the goal point is 2 from a ball's surface: the tip cannot keep a padding of 3 there
+    scene = aw.Scene([aw.Sphere(radius=2.0, center=(26.0, 22.0, 0.0), name="ball")])
+    assert aw.plan(planar5, (22, 22), scene, seed=0, padding=1.0).success
+    p = aw.plan(planar5, (22, 22), scene, seed=0, padding=3.0, max_iter=50, time_budget_s=0.5)
+    assert not p.success and p.status != "converged"
+    with pytest.raises(aw.InvalidInputError, match="closer than padding=30"):
+        aw.plan(planar5, (22, 22), aw.paper_scene(2), padding=30.0)
+    with pytest.raises(aw.InvalidInputError, match="padding"):
+        aw.plan(planar5, (22, 22), padding=-1.0)

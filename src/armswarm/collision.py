@@ -11,7 +11,8 @@ Its queries come in two kinds: checked and batched (``in_collision``, ``any_in_c
 ``clearance``, ``colliding_pairs``: joint coordinates of shape (S, nq) or (nq,), validated), and one
 unchecked single-configuration call for inner loops (``collides``: a finite (nq,) float array inside
 the limits, a few microseconds instead of ten). ``with_margin`` gives the same robot and scene with a
-security margin, for conservative motion checks.
+security margin, for conservative motion checks; ``with_padding`` one where a link must keep a
+minimum clearance from every obstacle (self-collision pairs unchanged).
 
 Batched collision checks run on a broad phase (coal's dynamic AABB tree, through Pinocchio's
 ``BroadPhaseManagerPool``) when every geometry's box has a volume: only pairs whose boxes overlap
@@ -154,14 +155,23 @@ class CollisionWorld:
         self_collision: also check the robot's self-collision pairs.
         margin: report a link-obstacle pair as colliding when closer than this (length unit), and
             a link-link pair when closer than twice this (both links move); 0 = touching only.
+            Links fixed to the world get no margin against obstacles (they never move).
+        padding: a minimum clearance between every moving link and every obstacle (length unit),
+            added to the margin of those link-obstacle pairs only: a configuration is free when every
+            moving link keeps this far from the obstacles (links fixed to the world, such as a base
+            standing on a table, only must not touch them: they never move); :meth:`clearance` is
+            then the clearance above the padding.
         threads: threads for batched collision checks (``computeCollisionsInParallel``); default
             :func:`default_threads`.
     """
 
     def __init__(self, robot: ArmModel, scene: Scene, *, self_collision: bool = True, margin: float = 0.0,
-                 threads: int | None = None):
+                 padding: float = 0.0, threads: int | None = None):
         if not (np.isfinite(margin) and margin >= 0):
             raise InvalidInputError(f"margin must be a finite distance >= 0, got {margin!r}")
+        if not (np.isfinite(padding) and padding >= 0):
+            raise InvalidInputError(f"padding must be a finite distance >= 0 (length unit), got {padding!r}")
+        self.padding = float(padding)
         self.robot = robot
         self.scene = scene
         self.self_collision = bool(self_collision)
@@ -190,14 +200,21 @@ class CollisionWorld:
         self.n_pairs = len(geometry.collisionPairs)
         self._data = model.createData()
         self._gdata = pin.GeometryData(geometry)
+        fixed = {k for k, obj in enumerate(robot_geometry.geometryObjects) if obj.parentJoint == 0}
+        # per pair, what clearance() subtracts from its distance: the padding, for moving link-obstacle pairs
+        self._is_self_pair = np.array([pair.second < self.n_robot_geoms for pair in geometry.collisionPairs],
+                                      dtype=bool)
+        self._pair_padding = np.array([0.0 if is_self or pair.first in fixed else self.padding
+                                       for pair, is_self in zip(geometry.collisionPairs, self._is_self_pair)])
         for k, pair in enumerate(geometry.collisionPairs):
             request = self._gdata.collisionRequests[k]
             # with contacts, coal runs EPA on a penetration; without, coal 3.0.3 misses some deep
             # capsule-box penetrations (a search that tries thousands of configurations finds them)
             request.enable_contact = True
-            if self.margin > 0:
-                both_robot = pair.second < self.n_robot_geoms
-                request.security_margin = self.margin * (2.0 if both_robot else 1.0)
+            if self._is_self_pair[k]:
+                request.security_margin = 2.0 * self.margin
+            elif pair.first not in fixed:  # a link fixed to the world never moves: no margin needed
+                request.security_margin = self.margin + self._pair_padding[k]
         self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
         self.broadphase = _boxes_have_volume(geometry)
         self._convert = robot.to_pinocchio if model.nq != model.nv else None  # continuous joints: (cos, sin)
@@ -205,7 +222,7 @@ class CollisionWorld:
 
     def __repr__(self) -> str:
         return (f"CollisionWorld({self.scene.name or f'{len(self.scene)} obstacles'!r}, pairs={self.n_pairs}, "
-                f"self_collision={self.self_collision}, margin={self.margin:g})")
+                f"self_collision={self.self_collision}, margin={self.margin:g}, padding={self.padding:g})")
 
     def free_samples(self) -> tuple[np.ndarray, np.ndarray]:
         """(configurations (M, nq), their tip poses (M, 4, 4)): the collision-free ones among
@@ -228,7 +245,13 @@ class CollisionWorld:
 
     def with_margin(self, margin: float) -> CollisionWorld:
         """The same robot and scene with another security ``margin`` (the robot's cached world)."""
-        return self.robot.collision_world(self.scene, self_collision=self.self_collision, margin=margin)
+        return self.robot.collision_world(self.scene, self_collision=self.self_collision, margin=margin,
+                                          padding=self.padding)
+
+    def with_padding(self, padding: float) -> CollisionWorld:
+        """The same robot and scene with another ``padding`` (the robot's cached world)."""
+        return self.robot.collision_world(self.scene, self_collision=self.self_collision, margin=self.margin,
+                                          padding=padding)
 
     # ----------------------------------------------------------------- checked, batched
     def in_collision(self, Q: Any) -> np.ndarray | bool:
@@ -244,8 +267,9 @@ class CollisionWorld:
         return self.collide_any(self.robot.to_pinocchio(arr))
 
     def clearance(self, Q: Any) -> np.ndarray | float:
-        """Minimum signed distance over the world's pairs (negative = penetration): (S, nq) -> (S,);
-        (nq,) -> float. ``inf`` when there is nothing to collide with."""
+        """Minimum signed distance over the world's pairs (negative = penetration), link-obstacle
+        distances less the padding: (S, nq) -> (S,); (nq,) -> float. ``inf`` when there is nothing
+        to collide with."""
         arr, single = self.robot.as_batch(Q)
         dist = self.distance(self.robot.to_pinocchio(arr))
         return float(dist[0]) if single else dist
@@ -314,13 +338,36 @@ class CollisionWorld:
         return bool(pin.computeCollisions(self.model, self._data, self.geometry, self._gdata, q_pin, True))
 
     def distance(self, q_pin: np.ndarray) -> np.ndarray:
-        """(S, model.nq) -> (S,) minimum signed distance over all pairs (negative = penetration)."""
+        """(S, model.nq) -> (S,) minimum signed distance over all pairs (negative = penetration),
+        link-obstacle pairs less the padding."""
         out = np.full(len(q_pin), np.inf)
         if self.n_pairs == 0:
             return out
+        if self.padding > 0:
+            return (self.pair_distances(q_pin) - self._pair_padding).min(axis=1)
         model, data, geometry, gdata = self.model, self._data, self.geometry, self._gdata
         results = gdata.distanceResults
         for s, q in enumerate(q_pin):
             k = pin.computeDistances(model, data, geometry, gdata, q)
             out[s] = results[k].min_distance
         return out
+
+    def pair_distances(self, q_pin: np.ndarray) -> np.ndarray:
+        """(S, model.nq) -> (S, n_pairs) signed distance of every pair (padding not subtracted)."""
+        model, data, geometry, gdata = self.model, self._data, self.geometry, self._gdata
+        out = np.empty((len(q_pin), self.n_pairs))
+        for s, q in enumerate(q_pin):
+            pin.computeDistances(model, data, geometry, gdata, q)
+            out[s] = [r.min_distance for r in gdata.distanceResults]
+        return out
+
+    def obstacle_and_self_clearance(self, q_pin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(S, model.nq) -> (link-obstacle clearance above the padding, self-collision clearance),
+        each (S,), ``inf`` where there are no such pairs."""
+        if self.n_pairs == 0:
+            return np.full(len(q_pin), np.inf), np.full(len(q_pin), np.inf)
+        d = self.pair_distances(q_pin) - self._pair_padding
+        inf = np.full(len(q_pin), np.inf)
+        obstacle = d[:, ~self._is_self_pair].min(axis=1) if (~self._is_self_pair).any() else inf
+        self_ = d[:, self._is_self_pair].min(axis=1) if self._is_self_pair.any() else inf
+        return obstacle, self_

@@ -19,7 +19,7 @@ import numpy as np
 
 from .goal import default_tol  # noqa: F401 - part of this module's API
 from .optim.base import as_generator
-from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal
+from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal, prove_timed
 from .problem import Problem, build_problem, check_start_free, infeasible_reason
 from .report import report, report_infeasible, verify
 from .result import Plan
@@ -67,6 +67,10 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
               time it (:mod:`armswarm.path`); ``success`` then requires the path;
             * ``path_max_iter``, ``path_time_budget_s``: RRT-Connect's budget: iterations (seeded, so
               repeatable) and a wall-time safety net that only cuts in on a very slow machine;
+            * ``padding``: minimum clearance (length unit) between every moving link and every
+              obstacle, for the goal configuration, the path and the certification;
+            * ``timing`` (``"auto"``, ``"toppra"``, ``"stop"``), ``velocity_scale``,
+              ``acceleration_scale``: how the path is timed (:mod:`armswarm.path.timing`);
             * the swarm's options (:class:`~armswarm.optim.SolverOptions`, defaults the paper's):
               ``pop_size``, ``max_iter``, ``restart_after``, ``n_elites``, ``params``, ``init``,
               ``x0`` (configurations placed in the initial population), ``bounds_mode``,
@@ -95,13 +99,19 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
 
 def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator
                 ) -> tuple[np.ndarray, PathResult, Trajectory | None]:
-    """A path from the start to the search's goal configuration or another of its answers, certified
-    on the search geometry (hulls contain the meshes, so this covers them too) and timed."""
+    """A path from the start to the search's goal configuration or another of its answers, proven on
+    the search geometry (hulls contain the meshes, so this covers them too), then timed; a smooth
+    timing is proven again as executed, else the motion stops at each waypoint."""
     settings = problem.settings
     motion = MotionChecker(problem.search)
     q, path_info = path_to_some_goal(motion, problem.goal, problem.start, found.q, found.others, found.spares, rng,
                                      refine=settings.polish, max_iter=settings.path_max_iter,
                                      budget_s=settings.path_time_budget_s)
-    certified = path_info.path is not None and motion.certify(path_info.path)[0]
-    trajectory = Trajectory(path_info.path, *joint_limits_for_timing(problem.robot)) if certified else None
+    if not path_info.certified:
+        return q, path_info, None
+    limits = joint_limits_for_timing(problem.robot, velocity_scale=settings.velocity_scale,
+                                     acceleration_scale=settings.acceleration_scale)
+    trajectory = Trajectory(path_info.path, *limits, timing=settings.timing)
+    if not prove_timed(motion, trajectory):
+        trajectory = Trajectory.stopping_at_waypoints(path_info.path, *limits)
     return q, path_info, trajectory

@@ -128,8 +128,8 @@ def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, star
     searcher = search_robot(robot, settings.search_geometry)
     return Problem(
         robot=robot, scene=scene, goal=target, start=parse_start(robot, start), settings=settings,
-        search=searcher.collision_world(scene, self_collision=settings.self_collision),
-        exact=robot.collision_world(scene, self_collision=settings.self_collision),
+        search=searcher.collision_world(scene, self_collision=settings.self_collision, padding=settings.padding),
+        exact=robot.collision_world(scene, self_collision=settings.self_collision, padding=settings.padding),
         handover=handover_cost(target, robot.reach, settings), singularity_band_rad=math.radians(band),
     )
 
@@ -148,4 +148,8 @@ def check_start_free(problem: Problem) -> None:
     """Raise :class:`~armswarm.InvalidInputError` naming the colliding pairs when the start collides."""
     if problem.exact.in_collision(problem.start):
         pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(problem.start))
+        padding = problem.settings.padding
+        if padding > 0 and not problem.exact.with_padding(0.0).in_collision(problem.start):
+            raise InvalidInputError(f"start configuration is closer than padding={padding:g} to an obstacle: {pairs}; "
+                                    "choose a start that keeps the padding, or a smaller padding")
         raise InvalidInputError(f"start configuration is in collision: {pairs}")

@@ -32,7 +32,7 @@ from .errors import (
 from .kinematics import KinematicChain, chain_to, forward, is_prismatic
 from .scene import ObstacleLike, Scene, as_scene
 
-_MAX_CACHED_WORLDS = 8
+_MAX_CACHED_WORLDS = 32
 _HUGE_LIMIT = 1e10  # URDF parsers write +-DBL_MAX for "no limit"
 
 
@@ -133,7 +133,7 @@ class Robot:
         self.self_pair_indices = list(self_pairs)
         names = [g.name for g in geometry.geometryObjects]
         self.self_collision_pairs = [(names[a], names[b]) for a, b in self_pairs]
-        self._worlds: OrderedDict[tuple[Scene, bool, float], CollisionWorld] = OrderedDict()
+        self._worlds: OrderedDict[tuple[Scene, bool, float, float], CollisionWorld] = OrderedDict()
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -398,14 +398,14 @@ class Robot:
 
     # ----------------------------------------------------------------- collision
     def collision_world(self, obstacles: ObstacleLike = None, *, self_collision: bool = True,
-                        margin: float = 0.0) -> CollisionWorld:
+                        margin: float = 0.0, padding: float = 0.0) -> CollisionWorld:
         """This robot bound to ``obstacles``: the :class:`~armswarm.collision.CollisionWorld` that answers
-        every collision query; built once per (scene, self_collision, margin) and cached here."""
+        every collision query; built once per (scene, self_collision, margin, padding) and cached here."""
         scene = as_scene(obstacles)
-        key = (scene, bool(self_collision), float(margin))
+        key = (scene, bool(self_collision), float(margin), float(padding))
         world = self._worlds.get(key)
         if world is None:
-            world = CollisionWorld(self, scene, self_collision=self_collision, margin=margin)
+            world = CollisionWorld(self, scene, self_collision=self_collision, margin=margin, padding=padding)
             self._worlds[key] = world
             if len(self._worlds) > _MAX_CACHED_WORLDS:
                 self._worlds.popitem(last=False)

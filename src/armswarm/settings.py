@@ -19,6 +19,7 @@ from typing import Any
 from . import checks
 from .errors import InvalidInputError, UnknownChoiceError
 from .optim import SolverOptions
+from .path.timing import TIMINGS
 
 PENALTIES = ("paper", "clearance")
 STRATEGIES = ("auto", "swarm")
@@ -53,6 +54,11 @@ class PlanSettings:
             (or None, the same) or a number > 0.
         path: plan and certify a path from the start to the goal configuration.
         path_max_iter: RRT-Connect iterations; path_time_budget_s: its wall-time safety net [s].
+        padding: minimum clearance between every moving link and every obstacle (length unit),
+            honoured by the goal configuration, the path and the certification; 0 = touching only.
+        timing: how the path is timed: ``"auto"`` (time-optimal with toppra when installed, else
+            at rest at each waypoint), ``"toppra"`` or ``"stop"`` (:mod:`armswarm.path.timing`).
+        velocity_scale, acceleration_scale: fractions in (0, 1] of the joint limits the trajectory uses.
     """
 
     swarm: SolverOptions = field(default_factory=SolverOptions)
@@ -70,6 +76,10 @@ class PlanSettings:
     path: bool = True
     path_max_iter: int = 3000
     path_time_budget_s: float = 20.0
+    padding: float = 0.0
+    timing: str = "auto"
+    velocity_scale: float = 1.0
+    acceleration_scale: float = 1.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -103,6 +113,13 @@ class PlanSettings:
         set_(self, "path_max_iter", checks.count(self.path_max_iter, "path_max_iter", 0))
         set_(self, "path_time_budget_s", checks.non_negative(self.path_time_budget_s, "path_time_budget_s",
                                                              "time in seconds"))
+        set_(self, "padding", checks.non_negative(self.padding, "padding", "distance (length unit)"))
+        checks.choice(self.timing, "timing", TIMINGS)
+        for name in ("velocity_scale", "acceleration_scale"):
+            value = getattr(self, name)
+            if not (checks.is_real(value) and 0 < value <= 1):
+                raise InvalidInputError(f"{name} must be a number in (0, 1], got {value!r}")
+            set_(self, name, float(value))
 
     @property
     def method(self) -> str:

@@ -1,20 +1,21 @@
 """From start to goal: collision-free joint-space paths and their time parameterisation.
 
-* :mod:`~armswarm.path.motion`: :class:`MotionChecker`, the fast straight-segment check and the
-  clearance certificate, bound to one collision world;
+* :mod:`~armswarm.path.motion`: :class:`MotionChecker`, the sampled straight-segment check and the
+  collision proof, bound to one collision world;
 * :mod:`~armswarm.path.rrt`: :func:`plan_path` (the straight segment, else RRT-Connect and random
   shortcutting), :class:`PathResult`;
 * :mod:`~armswarm.path.goals`: which of several goal configurations to go to;
-* :mod:`~armswarm.path.timing`: :class:`Trajectory`, trapezoidal timing at the joint limits.
+* :mod:`~armswarm.path.timing`: :class:`Trajectory`, time-optimal (toppra) or stop-at-waypoint timing.
 """
 
 from .goals import RRT_GOAL_ATTEMPTS, path_to_some_goal
 from .motion import RESOLUTION_PER_REACH, MotionChecker, motion_bound
 from .rrt import PathResult, path_length, plan_path, rrt_connect, shortcut, straight_path
-from .timing import ACCEL_PER_VELOCITY, DEFAULT_VELOCITY, Trajectory, joint_limits_for_timing
+from .timing import (ACCEL_PER_VELOCITY, DEFAULT_VELOCITY, TIMINGS, Trajectory, joint_limits_for_timing,
+                     prove_timed, toppra_available)
 
 __all__ = [
     "ACCEL_PER_VELOCITY", "DEFAULT_VELOCITY", "RESOLUTION_PER_REACH", "RRT_GOAL_ATTEMPTS", "MotionChecker",
     "PathResult", "Trajectory", "joint_limits_for_timing", "motion_bound", "path_length", "path_to_some_goal",
-    "plan_path", "rrt_connect", "shortcut", "straight_path",
+    "plan_path", "prove_timed", "rrt_connect", "shortcut", "straight_path", "TIMINGS", "toppra_available",
 ]

@@ -18,7 +18,7 @@ import numpy as np
 from ..goal import Goal
 from ..refine import DISTINCT_RAD, goal_errors, polish
 from .motion import MotionChecker
-from .rrt import PathResult, plan_path, straight_path
+from .rrt import PathResult, plan_path, straight_if_free, straight_path
 
 # RRT-Connect tries at most this many goal configurations, nearest first.
 RRT_GOAL_ATTEMPTS = 3
@@ -53,7 +53,7 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
     for q in by_distance:
         if motion.segment_free(start, q):
             q = finished(q)
-            if q is not None and motion.segment_free(start, q):
+            if q is not None and straight_if_free(motion, start, q):
                 return q, straight_path(start, q, time.perf_counter() - t0)
 
     def goal_configurations() -> Iterator[np.ndarray]:

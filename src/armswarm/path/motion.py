@@ -2,20 +2,26 @@
 
 A joint step ``dq`` moves any point of the arm by at most ``sum_j |dq_j| * r_j`` (the robot's
 :attr:`~armswarm.Robot.motion_radii`), whatever the configuration. :class:`MotionChecker` binds a
-collision world and a workspace resolution once and uses this bound twice:
+collision world once and answers two questions:
 
-* :meth:`MotionChecker.segment_free` (the planner's fast check) samples a straight segment so that
-  consecutive samples are at most ``resolution`` apart in the workspace and tests them with one
-  batched ``any_in_collision`` call in the same world with a security margin of ``resolution / 2``
-  (a point that enters an obstacle between two samples was within half a step of it at one of
-  them, so nothing slips through; near-contacts closer than the margin count as collisions). The
-  samples go in bisection order and the batch stops at the first collision, so a blocked segment
-  costs a few samples, not all of them;
-* :meth:`MotionChecker.certify` (the final check, before ``success``) is exact up to the geometry
-  models: a segment from ``a`` to ``b`` is free when ``clearance(a) + clearance(b) > 2 * bound(a, b)``
-  (every point moves at most ``bound``, and two links at most ``2 * bound`` relative to each other);
-  otherwise it is split in two until that holds, a sample collides, or it gets finer than ``1e-9``
-  of the reach (then it is reported as not free).
+* :meth:`MotionChecker.segment_free`, the planner's check, is *sampled*: points at most
+  :data:`STEP_RAD` apart on every joint, tested in bisection order (end points, midpoint, quarter
+  points...) in one batched call that stops at the first collision, in the world with a small
+  security margin (``resolution / 2``), so that planned paths keep a little clearance. A segment
+  that ends at a configuration already closer than the margin to something (a goal deep in a
+  shelf, a start against a wall) is tested without the margin. This is what sampling-based
+  planners do (OMPL, MoveIt): cheap, and a collision between samples is possible;
+* :meth:`MotionChecker.certify`, the final check before ``success``, is a *proof*. A configuration
+  free in the world with security margin ``m`` keeps every link farther than ``m`` from every
+  obstacle (``2 m`` from every other link), so no motion of bound below ``m`` from it can collide.
+  Each point gets the largest rung of a ladder of margins at which it is free (the coarsest
+  :data:`COARSE_MARGIN_PER_REACH` x the reach, halving down to ``resolution / 2``: one batched
+  collision call per rung, for the points still unplaced; below the last rung, half its exact
+  clearance). A piece of segment whose end points' rungs add up to more than its motion bound
+  cannot collide; otherwise it is cut and the parts are judged the same way, a level at a time in
+  one batch, until every piece is proven, a point collides, or a piece gets shorter than ``1e-9``
+  of the reach (then the segment is reported as not proven). Links fixed to the world (a base on
+  a table) get no margin against obstacles: they never move.
 """
 
 from __future__ import annotations
@@ -27,8 +33,13 @@ import numpy as np
 
 from ..collision import CollisionWorld
 
-# Workspace distance between samples of the fast segment check, as a fraction of the reach.
+# Twice the planning margin and the finest rung of the proof, as a fraction of the reach.
 RESOLUTION_PER_REACH = 0.005
+# Coarsest rung of the proof's ladder, as a fraction of the reach.
+COARSE_MARGIN_PER_REACH = 1.0 / 16
+# Largest joint step between the samples of the planner's segment check (rad, or length unit for
+# prismatic joints).
+STEP_RAD = 0.05
 
 
 def motion_bound(radii: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -51,54 +62,132 @@ class MotionChecker:
 
     Args:
         world: the robot (its search geometry) bound to the scene.
-        resolution: workspace distance between samples of :meth:`segment_free` (length unit);
-            default :data:`RESOLUTION_PER_REACH` x the reach.
+        resolution: twice the planning margin and the proof's finest rung (length unit); default
+            :data:`RESOLUTION_PER_REACH` x the reach.
+        step_rad: largest joint step between samples of :meth:`segment_free`; default :data:`STEP_RAD`.
 
     Attributes:
-        radii: the robot's motion radii; fast_world: ``world`` with the margin ``resolution / 2``.
+        radii: the robot's motion radii; margins: the proof's ladder of margins, coarsest first.
     """
 
-    def __init__(self, world: CollisionWorld, resolution: float | None = None):
+    def __init__(self, world: CollisionWorld, resolution: float | None = None, step_rad: float | None = None):
         self.world = world
         self.robot = world.robot
         self.radii = self.robot.motion_radii
-        self.resolution = RESOLUTION_PER_REACH * self.robot.reach if resolution is None else float(resolution)
-        self.fast_world = world.with_margin(0.5 * self.resolution)
+        reach = self.robot.reach
+        self.resolution = RESOLUTION_PER_REACH * reach if resolution is None else float(resolution)
+        self.step_rad = STEP_RAD if step_rad is None else float(step_rad)
+        finest = 0.5 * self.resolution
+        margins = [finest]
+        while margins[-1] * 2 < COARSE_MARGIN_PER_REACH * reach:
+            margins.append(margins[-1] * 2)
+        self.margins = np.array(margins[::-1])
+        self._rungs = [world.with_margin(world.margin + m) for m in self.margins]
+        self.planning_world = self._rungs[-1]
+        model = self.robot.model
+        self._to_pinocchio = self.robot.to_pinocchio if model.nq != model.nv else np.asarray
+        self._tiny = 1e-9 * reach
 
-    def segment_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Fast check of the straight segment a -> b (samples at most ``resolution`` apart)."""
-        n = max(1, math.ceil(float(motion_bound(self.radii, a, b)) / self.resolution))
+    # ----------------------------------------------------------------- sampled (planning)
+    def in_margin(self, q: np.ndarray) -> bool:
+        """True when ``q`` is closer than the planning margin to an obstacle (or another link)."""
+        return bool(self.planning_world.collide(self._to_pinocchio(np.asarray(q, dtype=float)[None]))[0])
+
+    def segment_free(self, a: np.ndarray, b: np.ndarray, *, margin: bool | None = None) -> bool:
+        """Sampled check of the straight segment a -> b (module docstring). ``margin``: test in the
+        margin world (True), without (False), or decide from the end points (None)."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        n = max(1, math.ceil(float(np.abs(b - a).max()) / self.step_rad))
         s = _bisection_order(n)[:, None] / n
-        return not self.fast_world.any_in_collision(a + s * (b - a))
+        if margin is None:
+            margin = not (self.in_margin(a) or self.in_margin(b))
+        world = self.planning_world if margin else self.world
+        return not world.collide_any(self._to_pinocchio(a + s * (b - a)))
 
-    def certify(self, path: np.ndarray, *, max_samples: int = 200_000) -> tuple[bool, int]:
-        """Certify every straight segment of ``path`` collision-free by clearance (module docstring).
+    def free_prefix(self, a: np.ndarray, b: np.ndarray, *, margin: bool = True) -> np.ndarray:
+        """The samples of the segment a -> b (a excluded, at most ``step_rad`` apart, in order) up to
+        the first that collides: the part of the way that is free, (k, nq), k = 0 when the first
+        step is blocked. ``margin`` as in :meth:`segment_free` (True: the margin world)."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        n = max(1, math.ceil(float(np.abs(b - a).max()) / self.step_rad))
+        samples = a + (np.arange(1, n + 1) / n)[:, None] * (b - a)
+        world = self.planning_world if margin else self.world
+        hit = world.collide(self._to_pinocchio(samples))
+        return samples[: int(np.argmax(hit)) if hit.any() else n]
 
-        Returns (free, number of clearance samples used). ``free`` is False when a sample collides,
-        when a gap cannot be closed above ``1e-9 * reach``, or when ``max_samples`` is exceeded.
-        """
-        world, radii = self.world, self.radii
-        tiny = 1e-9 * self.robot.reach
+    # ----------------------------------------------------------------- proven (certification)
+    def rung_of(self, Q: np.ndarray) -> np.ndarray:
+        """Each configuration's rung: no motion of smaller bound from it collides. The largest margin
+        of the ladder at which it is free; below the finest, half its exact clearance (link-link
+        pairs move relative to each other at twice the bound); -1 where it collides. ``Q``: (S, nq),
+        finite and inside the limits (unchecked)."""
+        Qp = self._to_pinocchio(np.asarray(Q, dtype=float))
+        out = np.zeros(len(Qp))
+        todo = np.arange(len(Qp))
+        for margin, world in zip(self.margins, self._rungs):
+            if not len(todo):
+                return out
+            hit = world.collide(Qp[todo])
+            out[todo[~hit]] = margin
+            todo = todo[hit]
+        if len(todo):
+            clearance = self.world.distance(Qp[todo])
+            out[todo] = np.where(clearance > 0, 0.5 * clearance, -1.0)
+        return out
+
+    def prove(self, A: np.ndarray, B: np.ndarray, *, max_points: int = 200_000) -> tuple[np.ndarray, int]:
+        """Prove straight segments A[i] -> B[i] collision-free (module docstring): ((K,) bool, points
+        tested). A segment is not proven when a point collides, a piece gets shorter than ``1e-9``
+        of the reach, or more than ``max_points`` points were needed."""
+        A, B = np.atleast_2d(np.asarray(A, dtype=float)), np.atleast_2d(np.asarray(B, dtype=float))
+        K = len(A)
+        ends = self.rung_of(np.concatenate([A, B]))
+        used = 2 * K
+        proven = (ends[:K] >= 0) & (ends[K:] >= 0)
+        owner = np.arange(K)  # the segment each piece belongs to
+        lo, hi, r_lo, r_hi = A, B, ends[:K], ends[K:]
+        while len(owner):
+            bound = motion_bound(self.radii, lo, hi)
+            keep = (r_lo + r_hi <= bound) & proven[owner]  # the pieces still open
+            lo, hi, r_lo, r_hi, bound, owner = lo[keep], hi[keep], r_lo[keep], r_hi[keep], bound[keep], owner[keep]
+            proven[owner[bound < self._tiny]] = False  # a gap too narrow to resolve
+            if used > max_points:
+                proven[owner] = False
+            keep = proven[owner]
+            lo, hi, r_lo, r_hi, bound, owner = lo[keep], hi[keep], r_lo[keep], r_hi[keep], bound[keep], owner[keep]
+            if not len(owner):
+                break
+            # a piece longer than the coarsest rung spans is cut evenly in one go, a shorter one halved
+            parts = np.maximum(2, np.ceil(bound / (2 * self.margins[0]))).astype(np.intp)
+            piece = np.repeat(np.arange(len(owner)), parts)  # new piece -> old piece
+            j = np.arange(len(piece)) - np.repeat(np.cumsum(parts) - parts, parts)  # index within the old piece
+            last = j == parts[piece] - 1
+            new_lo = lo[piece] + (j / parts[piece])[:, None] * (hi[piece] - lo[piece])
+            # the new points: the upper ends of all but the last part of each old piece
+            upper = new_lo[1:][~last[:-1]]
+            r_upper = self.rung_of(upper)
+            used += len(upper)
+            new_hi = np.empty_like(new_lo)
+            new_hi[~last], new_hi[last] = upper, hi
+            r_new_lo, r_new_hi = np.empty(len(piece)), np.empty(len(piece))
+            r_new_lo[j == 0], r_new_lo[j > 0] = r_lo, r_upper
+            r_new_hi[~last], r_new_hi[last] = r_upper, r_hi
+            owner = owner[piece]
+            proven[owner[r_new_hi < 0]] = False
+            lo, hi, r_lo, r_hi = new_lo, new_hi, r_new_lo, r_new_hi
+        return proven, used
+
+    def certify(self, path: np.ndarray, *, max_points: int = 200_000) -> tuple[bool, int]:
+        """Prove every straight segment of ``path`` collision-free: (all proven, points tested)."""
         points = np.asarray(path, dtype=float)
-        clear = world.clearance(points)
-        used = len(points)
-        if np.any(clear <= 0):
-            return False, used
-        # Work list of intervals (a, b, clearance a, clearance b), refined level by level in batches.
-        A, B, cA, cB = points[:-1], points[1:], clear[:-1], clear[1:]
-        while len(A):
-            bound = motion_bound(radii, A, B)
-            open_ = cA + cB <= 2.0 * bound
-            if not open_.any():
-                return True, used
-            A, B, cA, cB, bound = A[open_], B[open_], cA[open_], cB[open_], bound[open_]
-            if np.any(bound < tiny) or used + len(A) > max_samples:
-                return False, used
-            M = 0.5 * (A + B)
-            cM = world.clearance(M)
-            used += len(M)
-            if np.any(cM <= 0):
-                return False, used
-            A, B = np.concatenate([A, M]), np.concatenate([M, B])
-            cA, cB = np.concatenate([cA, cM]), np.concatenate([cM, cB])
-        return True, used
+        if len(points) == 1:
+            return bool(self.rung_of(points)[0] >= 0), 1
+        proven, used = self.prove(points[:-1], points[1:], max_points=max_points)
+        return bool(proven.all()), used
+
+    def first_unproven(self, path: np.ndarray) -> int | None:
+        """Index of the first segment of ``path`` that :meth:`prove` cannot prove, or None."""
+        points = np.asarray(path, dtype=float)
+        proven, _ = self.prove(points[:-1], points[1:])
+        bad = np.flatnonzero(~proven)
+        return int(bad[0]) if len(bad) else None

@@ -1,5 +1,10 @@
 """Sampling-based paths: RRT-Connect (bidirectional, goal-biased) over a :class:`MotionChecker`,
-then random shortcutting; :func:`plan_path` tries the straight segment first.
+then shortcutting; :func:`plan_path` tries the straight segment first and proves what it returns.
+
+The planner's segment checks are sampled (cheap); every returned path is then proven collision-free
+segment by segment (:meth:`MotionChecker.certify`). A segment the proof refuses (a collision between
+samples, or a gap too tight to prove) is planned again with samples four times closer, up to
+:data:`REPAIR_ROUNDS` times; a path that still fails is not returned.
 """
 
 from __future__ import annotations
@@ -11,6 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .motion import MotionChecker
+
+# How many times a segment that fails the proof is re-planned with finer sampling.
+REPAIR_ROUNDS = 3
 
 
 @dataclass
@@ -24,6 +32,7 @@ class PathResult:
     iterations: int  # RRT-Connect iterations (0 for the straight line)
     time_s: float
     message: str
+    certified: bool = False  # every segment proven collision-free (MotionChecker.certify)
 
 
 def path_length(path: np.ndarray) -> float:
@@ -32,22 +41,26 @@ def path_length(path: np.ndarray) -> float:
 
 
 class _Tree:
-    """A growing RRT tree: node array with parent indices."""
+    """A growing RRT tree: node array with parent indices and whether each node is within the
+    planning margin (:meth:`MotionChecker.in_margin`)."""
 
-    def __init__(self, root: np.ndarray, capacity: int):
+    def __init__(self, root: np.ndarray, margin: bool, capacity: int):
         self.nodes = np.empty((capacity, len(root)))
         self.parent = np.empty(capacity, dtype=np.intp)
-        self.nodes[0], self.parent[0], self.size = root, -1, 1
+        self.margin = np.empty(capacity, dtype=bool)
+        self.size = 0
+        self.add(root, -1, margin)
 
     def nearest(self, q: np.ndarray) -> int:
         d = self.nodes[: self.size] - q
         return int(np.einsum("ij,ij->i", d, d).argmin())
 
-    def add(self, q: np.ndarray, parent: int) -> int:
+    def add(self, q: np.ndarray, parent: int, margin: bool) -> int:
         if self.size == len(self.nodes):
             self.nodes = np.concatenate([self.nodes, np.empty_like(self.nodes)])
             self.parent = np.concatenate([self.parent, np.empty_like(self.parent)])
-        self.nodes[self.size], self.parent[self.size] = q, parent
+            self.margin = np.concatenate([self.margin, np.empty_like(self.margin)])
+        self.nodes[self.size], self.parent[self.size], self.margin[self.size] = q, parent, margin
         self.size += 1
         return self.size - 1
 
@@ -66,25 +79,34 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
     """Bidirectional RRT (Kuffner & LaValle 2000) in the joint box; returns (waypoints or None, iterations).
 
     ``step`` is the extension length in joint space (rad), default 5% of the joint box diagonal;
-    with probability ``goal_bias`` a tree extends towards the other tree's root.
+    with probability ``goal_bias`` a tree extends towards the other tree's root. Each node keeps
+    whether it is within the planning margin, computed once; edges from such a node are checked
+    without the margin (:meth:`MotionChecker.segment_free`).
     """
     lo, hi = motion.robot.lower, motion.robot.upper
     step = 0.05 * float(np.linalg.norm(hi - lo)) if step is None else step
-    trees = [_Tree(start, 1024), _Tree(goal, 1024)]
+    trees = [_Tree(start, motion.in_margin(start), 1024), _Tree(goal, motion.in_margin(goal), 1024)]
     deadline = time.perf_counter() + time_budget_s
-    free = motion.segment_free
+    in_margin, prefix = motion.in_margin, motion.free_prefix
 
     def extend(tree: _Tree, target: np.ndarray) -> tuple[int, bool]:
-        """One step from the nearest node towards target: (new node index or -1, reached target)."""
+        """One step from the nearest node towards target, as far as it is free: (new node index or -1,
+        reached target). A blocked step still grows the tree up to the last free sample, so a tree
+        rooted in a tight spot (a goal between poles) creeps out of it."""
         i = tree.nearest(target)
         near = tree.nodes[i]
         d = target - near
         dist = float(np.linalg.norm(d))
         reached = dist <= step
         new = target if reached else near + d * (step / dist)
-        if not free(near, new):
+        close = in_margin(new)
+        free = prefix(near, new, margin=not (close or tree.margin[i]))
+        if len(free) == 0:
             return -1, False
-        return tree.add(new.copy(), i), reached
+        whole = len(free) == max(1, math.ceil(float(np.abs(new - near).max()) / motion.step_rad))
+        if whole:
+            return tree.add(new.copy(), i, close), reached
+        return tree.add(free[-1].copy(), i, in_margin(free[-1])), False
 
     for it in range(1, max_iter + 1):
         if time.perf_counter() > deadline:
@@ -109,34 +131,77 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
     return None, max_iter
 
 
-def shortcut(motion: MotionChecker, path: np.ndarray, rng: np.random.Generator, *, attempts: int = 200) -> np.ndarray:
-    """Random shortcutting: join two random points of the path by a straight segment when it is free."""
-    path = np.array(path, dtype=float)
-    for _ in range(attempts):
-        if len(path) <= 2:
+def shortcut(motion: MotionChecker, path: np.ndarray, rng: np.random.Generator, *, attempts: int = 200,
+             batch: int = 16) -> np.ndarray:
+    """Shorten a free path: first the farthest-visible pass (from each kept waypoint, a straight segment
+    to the farthest later waypoint it sees), then ``attempts`` random shortcuts between points anywhere
+    on the path (two random arc-length positions; of each ``batch`` of candidates, the free one that
+    saves the most length is taken), then the farthest-visible pass again."""
+    path = _farthest_visible(motion, np.array(path, dtype=float))
+    for _ in range(math.ceil(attempts / batch)):
+        if len(path) < 3:
             break
-        i, j = sorted(rng.choice(len(path), size=2, replace=False))
-        if j - i < 2:
+        seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        total = seg.sum()
+        if total <= 0:
+            break
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        u = np.sort(rng.random((batch, 2)) * total, axis=1)
+        i = np.clip(np.searchsorted(cum, u[:, 0], side="right") - 1, 0, len(seg) - 1)
+        j = np.clip(np.searchsorted(cum, u[:, 1], side="right") - 1, 0, len(seg) - 1)
+        useful = j > i  # both on one segment: nothing to gain
+        if not useful.any():
             continue
-        if motion.segment_free(path[i], path[j]):
-            path = np.concatenate([path[: i + 1], path[j:]])
-    return path
+        i, j, u = i[useful], j[useful], u[useful]
+        pa = path[i] + ((u[:, 0] - cum[i]) / np.where(seg[i] > 0, seg[i], 1.0))[:, None] * (path[i + 1] - path[i])
+        pb = path[j] + ((u[:, 1] - cum[j]) / np.where(seg[j] > 0, seg[j], 1.0))[:, None] * (path[j + 1] - path[j])
+        gain = (u[:, 1] - u[:, 0]) - np.linalg.norm(pb - pa, axis=1)
+        k = next((k for k in np.argsort(-gain) if gain[k] > 1e-9 and motion.segment_free(pa[k], pb[k])), None)
+        if k is not None:
+            path = _drop_repeats(np.concatenate([path[: i[k] + 1], [pa[k], pb[k]], path[j[k] + 1:]]))
+    return _farthest_visible(motion, path)
+
+
+def _farthest_visible(motion: MotionChecker, path: np.ndarray) -> np.ndarray:
+    """Keep the start; from each kept waypoint jump to the farthest later waypoint in straight sight."""
+    if len(path) < 3:
+        return path
+    kept, i = [0], 0
+    while i < len(path) - 1:
+        # farthest first; i + 1 is always reachable
+        i = next((j for j in range(len(path) - 1, i + 1, -1) if motion.segment_free(path[i], path[j])), i + 1)
+        kept.append(i)
+    return path[kept]
+
+
+def _drop_repeats(path: np.ndarray) -> np.ndarray:
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-12])
+    keep[-1] = True
+    return path[keep]
 
 
 def straight_path(start: np.ndarray, goal: np.ndarray, time_s: float) -> PathResult:
-    """The two-waypoint path of a straight segment already checked free."""
+    """The two-waypoint path of a straight segment already proven free."""
     path = np.array([start, goal])
     length = path_length(path)
-    return PathResult(path, "straight", length, length, 0, time_s, "the straight joint-space segment is collision-free")
+    return PathResult(path, "straight", length, length, 0, time_s, "the straight joint-space segment is collision-free",
+                      certified=True)
+
+
+def straight_if_free(motion: MotionChecker, start: np.ndarray, goal: np.ndarray) -> bool:
+    """True when the straight segment start -> goal passes the sampled check and the proof."""
+    return motion.segment_free(start, goal) and motion.certify(np.array([start, goal]))[0]
 
 
 def plan_path(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator, *,
               max_iter: int = 3000, time_budget_s: float = 20.0, shortcut_attempts: int = 200,
               straight_first: bool = True) -> PathResult:
-    """A collision-free path start -> goal: the straight segment (unless the caller already found it
-    blocked: ``straight_first=False``), else RRT-Connect + shortcutting."""
+    """A proven collision-free path start -> goal: the straight segment (unless the caller already
+    found it blocked: ``straight_first=False``), else RRT-Connect, shortcutting, the proof and repairs
+    (module docstring)."""
     t0 = time.perf_counter()
-    if straight_first and motion.segment_free(start, goal):
+    deadline = t0 + time_budget_s
+    if straight_first and straight_if_free(motion, start, goal):
         return straight_path(start, goal, time.perf_counter() - t0)
     raw, iterations = rrt_connect(motion, start, goal, rng, max_iter=max_iter, time_budget_s=time_budget_s)
     if raw is None:
@@ -144,6 +209,38 @@ def plan_path(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: n
                           f"RRT-Connect found no collision-free path in {iterations} iterations "
                           f"({time.perf_counter() - t0:.2f} s)")
     smooth = shortcut(motion, raw, rng, attempts=shortcut_attempts)
-    return PathResult(smooth, "rrt-connect", path_length(raw), path_length(smooth), iterations,
-                      time.perf_counter() - t0, f"RRT-Connect path after {iterations} iterations, "
-                      f"{len(raw)} -> {len(smooth)} waypoints after shortcutting")
+    smooth, repaired, extra = _repair(motion, smooth, rng, max_iter=max_iter, deadline=deadline)
+    iterations += extra
+    elapsed = time.perf_counter() - t0
+    if smooth is None:
+        return PathResult(None, "none", path_length(raw), math.nan, iterations, elapsed,
+                          f"RRT-Connect found a path in {iterations} iterations, but a segment of it failed the "
+                          f"collision proof {REPAIR_ROUNDS} times after re-planning")
+    note = f", {repaired} segment{'s' if repaired != 1 else ''} re-planned for the proof" if repaired else ""
+    return PathResult(smooth, "rrt-connect", path_length(raw), path_length(smooth), iterations, elapsed,
+                      f"RRT-Connect path after {iterations} iterations, {len(raw)} -> {len(smooth)} waypoints "
+                      f"after shortcutting{note}", certified=True)
+
+
+def _repair(motion: MotionChecker, path: np.ndarray, rng: np.random.Generator, *, max_iter: int,
+            deadline: float) -> tuple[np.ndarray | None, int, int]:
+    """(the path with every segment proven, or None; segments re-planned; RRT iterations spent)."""
+    repaired = iterations = 0
+    finer = motion
+    for _ in range(REPAIR_ROUNDS + 1):
+        bad = motion.first_unproven(path)
+        if bad is None:
+            return path, repaired, iterations
+        if repaired == REPAIR_ROUNDS or time.perf_counter() > deadline:
+            break
+        finer = MotionChecker(motion.world, motion.resolution, step_rad=finer.step_rad / 4)
+        a, b = path[bad], path[bad + 1]
+        piece, its = rrt_connect(finer, a, b, rng, max_iter=max_iter,
+                                 time_budget_s=max(deadline - time.perf_counter(), 0.0))
+        iterations += its
+        repaired += 1
+        if piece is None:
+            break
+        piece = shortcut(finer, piece, rng, attempts=50)
+        path = np.concatenate([path[:bad], piece, path[bad + 2:]])
+    return None, repaired, iterations

@@ -1,11 +1,30 @@
-"""Timing a geometric path: trapezoidal velocity profiles along its straight segments, at rest at each
-waypoint, within per-joint velocity and acceleration limits, so the timed motion follows exactly the
-certified geometric path.
+"""Timing a geometric path within per-joint velocity and acceleration limits.
+
+Two time parameterisations, both exact at any time ``t`` (:meth:`Trajectory.evaluate`, samples at
+exactly ``t = k * dt``):
+
+* ``"toppra"`` (needs the ``toppra`` package, the ``path`` extra): a cubic spline through the
+  waypoints (a chord-length parameter, densified so that it stays close to the straight segments),
+  then time-optimal path parameterisation (Pham & Pham, "A new approach to time-optimal path
+  parameterization based on reachability analysis", T-RO 2018) under the joint velocity and
+  acceleration limits (planned within :data:`TOPPRA_HEADROOM` of them). The arm moves through the
+  waypoints without stopping. The spline leaves
+  the certified straight segments slightly, so the timed curve is proven collision-free again as
+  executed (:func:`prove_timed`); the limits are checked on a dense sampling and, where toppra's
+  discretisation overshoots them, the whole motion is slowed by the smallest factor that restores
+  them;
+* ``"stop"``: trapezoidal velocity along each straight segment, at rest at every waypoint, so the
+  motion follows exactly the certified polyline (the fallback when toppra is missing or its curve
+  fails the proof).
+
+Limits come from the URDF (velocity) or the documented defaults, times ``velocity_scale`` and
+``acceleration_scale`` in (0, 1] (MoveIt's scaling factors).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,11 +36,36 @@ from ..errors import InvalidInputError
 # accelerations are never in a URDF: ACCEL_PER_VELOCITY x the velocity limit, per second.
 DEFAULT_VELOCITY = 1.0
 ACCEL_PER_VELOCITY = 2.0
+TIMINGS = ("auto", "toppra", "stop")
+# The spline's waypoints: each straight segment cut into pieces of at most this joint length (rad).
+SPLINE_KNOT_SPACING_RAD = 0.3
+# toppra's grid: at least this many points, and at most this joint length (rad) between them.
+TOPPRA_MIN_GRID = 100
+TOPPRA_GRID_SPACING_RAD = 0.02
+# Limits are checked (and restored by slowing down) on samples this far apart in time (s).
+LIMIT_CHECK_DT = 1e-4
+# toppra plans within this fraction of the limits: its piecewise-constant acceleration between grid
+# points overshoots by about half a percent (measured), which the headroom absorbs.
+TOPPRA_HEADROOM = 0.98
+
+
+def toppra_available() -> bool:
+    try:
+        import toppra  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def joint_limits_for_timing(robot: Any, velocity: np.ndarray | float | None = None,
-                            acceleration: np.ndarray | float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(velocity, acceleration) limits per joint: URDF velocities where given, else the documented defaults."""
+                            acceleration: np.ndarray | float | None = None, *, velocity_scale: float = 1.0,
+                            acceleration_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """(velocity, acceleration) limits per joint: URDF velocities where given, else the documented
+    defaults, times the scales (each in (0, 1])."""
+    for name, value in (("velocity_scale", velocity_scale), ("acceleration_scale", acceleration_scale)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+                or not (0 < float(value) <= 1):
+            raise InvalidInputError(f"{name} must be a number in (0, 1], got {value!r}")
     if velocity is None:
         v = np.where(np.isfinite(robot.velocity_limits), robot.velocity_limits, DEFAULT_VELOCITY)
     else:
@@ -30,7 +74,7 @@ def joint_limits_for_timing(robot: Any, velocity: np.ndarray | float | None = No
         np.asarray(acceleration, dtype=float), (robot.nq,)).copy()
     if np.any(~np.isfinite(v) | (v <= 0)) or np.any(~np.isfinite(a) | (a <= 0)):
         raise InvalidInputError(f"velocity and acceleration limits must be finite and > 0, got {v} and {a}")
-    return v, a
+    return v * float(velocity_scale), a * float(acceleration_scale)
 
 
 @dataclass
@@ -46,82 +90,219 @@ class _Segment:
     def duration(self) -> float:
         return 2 * self.t_acc + self.t_flat
 
-    def s_and_ds(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Path parameter s(tau) and ds/dtau for local times tau in [0, duration]."""
-        a, ta, tf = self.s_acc, self.t_acc, self.t_flat
+    def s_derivatives(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Path parameter s(tau), ds/dtau and d2s/dtau2 for local times tau in [0, duration]."""
+        a, ta, tf, T = self.s_acc, self.t_acc, self.t_flat, self.duration
         peak = a * ta
+        left = np.maximum(T - tau, 0.0)
         s = np.where(tau < ta, 0.5 * a * tau**2,
-                     np.where(tau < ta + tf, 0.5 * a * ta**2 + peak * (tau - ta),
-                              1.0 - 0.5 * a * np.maximum(self.duration - tau, 0.0) ** 2))
-        ds = np.where(tau < ta, a * tau, np.where(tau < ta + tf, peak, a * np.maximum(self.duration - tau, 0.0)))
-        return np.clip(s, 0.0, 1.0), ds
+                     np.where(tau < ta + tf, 0.5 * a * ta**2 + peak * (tau - ta), 1.0 - 0.5 * a * left**2))
+        ds = np.where(tau < ta, a * tau, np.where(tau < ta + tf, peak, a * left))
+        dds = np.where(tau < ta, a, np.where(tau < ta + tf, 0.0, -a))
+        return np.clip(s, 0.0, 1.0), ds, dds
+
+
+def _stop_at_waypoints(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+                       ) -> tuple[float, Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+    """(duration, evaluate) of the trapezoidal profile per segment, at rest at every waypoint."""
+    segments: list[_Segment] = []
+    t = 0.0
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        delta = b - a
+        moving = np.abs(delta) > 0
+        if not moving.any():
+            continue
+        s_vel = float(np.min(velocity[moving] / np.abs(delta[moving])))  # max ds/dt
+        s_acc = float(np.min(acceleration[moving] / np.abs(delta[moving])))  # max d2s/dt2
+        if s_vel**2 / s_acc >= 1.0:  # triangular: never reaches cruise speed
+            t_acc, t_flat = math.sqrt(1.0 / s_acc), 0.0
+        else:
+            t_acc, t_flat = s_vel / s_acc, 1.0 / s_vel - s_vel / s_acc
+        segment = _Segment(t, a, delta, t_acc, t_flat, s_acc)
+        segments.append(segment)
+        t += segment.duration
+
+    def evaluate(times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q = np.tile(waypoints[-1], (len(times), 1))
+        qd, qdd = np.zeros_like(q), np.zeros_like(q)
+        for seg in segments:
+            inside = (times >= seg.t0) & (times < seg.t0 + seg.duration)
+            if inside.any():
+                s, ds, dds = seg.s_derivatives(times[inside] - seg.t0)
+                q[inside] = seg.a + s[:, None] * seg.delta
+                qd[inside] = ds[:, None] * seg.delta
+                qdd[inside] = dds[:, None] * seg.delta
+        return q, qd, qdd
+
+    return t, evaluate
+
+
+def _densified(waypoints: np.ndarray, spacing: float) -> np.ndarray:
+    """The polyline with each segment cut into equal pieces of at most ``spacing`` joint length."""
+    out = [waypoints[0]]
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        n = max(1, math.ceil(float(np.linalg.norm(b - a)) / spacing))
+        out.extend(a + (k / n) * (b - a) for k in range(1, n + 1))
+    return np.array(out)
+
+
+def _toppra(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+            ) -> tuple[float, Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]] | None:
+    """(duration, evaluate) of toppra's time-optimal motion along a spline through the waypoints, within
+    the limits on a dense check (slowed down uniformly where its grid overshoots); None if toppra fails."""
+    import toppra
+    import toppra.algorithm
+    import toppra.constraint
+
+    toppra.setup_logging("WARNING")
+    knots = _densified(waypoints, SPLINE_KNOT_SPACING_RAD)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(knots, axis=0), axis=1))])
+    spline = toppra.SplineInterpolator(s / s[-1], knots, bc_type="clamped")
+    grid = np.linspace(0.0, 1.0, max(TOPPRA_MIN_GRID, math.ceil(s[-1] / TOPPRA_GRID_SPACING_RAD) + 1))
+    v, a = TOPPRA_HEADROOM * velocity, TOPPRA_HEADROOM * acceleration
+    constraints = [toppra.constraint.JointVelocityConstraint(np.stack([-v, v], axis=1)),
+                   toppra.constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1))]
+    instance = toppra.algorithm.TOPPRA(constraints, spline, gridpoints=grid, parametrizer="ParametrizeSpline")
+    timed = instance.compute_trajectory(0.0, 0.0)
+    if timed is None or not math.isfinite(timed.duration) or timed.duration <= 0:
+        return None
+    raw_duration = float(timed.duration)
+    check = np.linspace(0.0, raw_duration, max(2, math.ceil(raw_duration / LIMIT_CHECK_DT) + 1))
+    over_v = float(np.max(np.abs(timed(check, 1)) / velocity))
+    over_a = float(np.max(np.abs(timed(check, 2)) / acceleration))
+    # q(t / k): velocities / k, accelerations / k^2; 0.1% more for what happens between the checks
+    slow = max(1.0, 1.001 * over_v, 1.001 * math.sqrt(over_a))
+    last = waypoints[-1]
+
+    def evaluate(times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = np.clip(times / slow, 0.0, raw_duration)
+        q, qd, qdd = timed(tau), timed(tau, 1) / slow, timed(tau, 2) / slow**2
+        end = times >= raw_duration * slow  # exactly at rest on the goal configuration
+        q[end], qd[end], qdd[end] = last, 0.0, 0.0
+        q[times <= 0] = waypoints[0]
+        return q, qd, qdd
+
+    return raw_duration * slow, evaluate
 
 
 class Trajectory:
-    """A timed motion along a polyline of waypoints: trapezoidal velocity, at rest at every waypoint.
+    """A timed motion through a polyline of waypoints, within per-joint velocity and acceleration limits.
+
+    Args:
+        waypoints: (K, nq) the geometric path, K >= 1.
+        velocity_limit, acceleration_limit: (nq,) limits (rad/s, rad/s^2; length unit for prismatic joints).
+        dt: sample spacing of ``t``/``q``/``qd``/``qdd`` (s): samples at exactly ``k * dt``, and the
+            last at ``duration``.
+        timing: ``"toppra"``, ``"stop"`` or ``"auto"`` (toppra when installed) (module docstring).
 
     Attributes:
-        t: (T,) sample times [s], strictly increasing from 0.
-        q: (T, nq) configurations; ``qd``: (T, nq) joint velocities [rad/s].
-        waypoints: (K, nq) the geometric path it follows; ``duration`` [s].
-        velocity_limit, acceleration_limit: (nq,) the limits it respects.
+        t: (T,) sample times [s]; q, qd, qdd: (T, nq) positions, velocities, accelerations.
+        duration [s]; timing: the parameterisation used; waypoints; velocity_limit, acceleration_limit.
     """
 
     def __init__(self, waypoints: np.ndarray, velocity_limit: np.ndarray, acceleration_limit: np.ndarray,
-                 dt: float = 0.01):
-        self.waypoints = np.asarray(waypoints, dtype=float)
-        self.velocity_limit, self.acceleration_limit = velocity_limit, acceleration_limit
-        self._segments: list[_Segment] = []
-        t = 0.0
-        for a, b in zip(self.waypoints[:-1], self.waypoints[1:]):
-            delta = b - a
-            moving = np.abs(delta) > 0
-            if not moving.any():
-                continue
-            s_vel = float(np.min(velocity_limit[moving] / np.abs(delta[moving])))  # max ds/dt
-            s_acc = float(np.min(acceleration_limit[moving] / np.abs(delta[moving])))  # max d2s/dt2
-            if s_vel**2 / s_acc >= 1.0:  # triangular: never reaches cruise speed
-                t_acc, t_flat = math.sqrt(1.0 / s_acc), 0.0
-            else:
-                t_acc, t_flat = s_vel / s_acc, 1.0 / s_vel - s_vel / s_acc
-            seg = _Segment(t, a, delta, t_acc, t_flat, s_acc)
-            self._segments.append(seg)
-            t += seg.duration
-        self.duration = t
+                 dt: float = 0.01, *, timing: str = "auto"):
+        if timing not in TIMINGS:
+            raise InvalidInputError(f"timing must be one of {', '.join(TIMINGS)}; got {timing!r}")
+        self.waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
+        self.velocity_limit = np.asarray(velocity_limit, dtype=float)
+        self.acceleration_limit = np.asarray(acceleration_limit, dtype=float)
+        moving = len(self.waypoints) > 1 and bool(np.any(np.diff(self.waypoints, axis=0)))
+        if timing == "toppra" and not toppra_available():
+            raise InvalidInputError("timing='toppra' needs the toppra package: pip install 'armswarm[path]'")
+        smooth = None
+        if moving and timing != "stop" and toppra_available():
+            smooth = _toppra(self.waypoints, self.velocity_limit, self.acceleration_limit)
+        if smooth is None:
+            self.timing = "stop"
+            self.duration, self._evaluate = _stop_at_waypoints(self.waypoints, self.velocity_limit,
+                                                               self.acceleration_limit)
+        else:
+            self.timing = "toppra"
+            self.duration, self._evaluate = smooth
         self._sample(dt)
 
+    @classmethod
+    def stopping_at_waypoints(cls, waypoints: np.ndarray, velocity_limit: np.ndarray,
+                              acceleration_limit: np.ndarray, dt: float = 0.01) -> Trajectory:
+        """The ``"stop"`` timing: exactly the straight segments, at rest at every waypoint."""
+        return cls(waypoints, velocity_limit, acceleration_limit, dt, timing="stop")
+
     def _sample(self, dt: float) -> None:
-        if not (math.isfinite(dt) and dt > 0):
+        if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)) \
+                or not (math.isfinite(dt) and dt > 0):
             raise InvalidInputError(f"dt must be a finite number > 0 (seconds), got {dt!r}")
-        n = max(2, math.ceil(self.duration / dt) + 1)
-        times = np.linspace(0.0, self.duration, n) if self.duration > 0 else np.array([0.0, dt])
+        dt = float(dt)
+        n = math.floor(self.duration / dt + 1e-9)
+        times = np.arange(n + 1) * dt
+        if self.duration - times[-1] > 1e-9 * max(1.0, self.duration):
+            times = np.append(times, self.duration)
         self.t = times
-        self.q, self.qd = self.evaluate(times)
+        self.q, self.qd, self.qdd = self.evaluate_all(times)
         self.dt = dt
 
+    def evaluate_all(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, velocities and accelerations at ``times`` [s] (clamped to [0, duration])."""
+        times = np.clip(np.atleast_1d(np.asarray(times, dtype=float)), 0.0, self.duration)
+        return self._evaluate(times)
+
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Configurations and velocities at ``times`` [s] (clamped to [0, duration])."""
-        times = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
-        nq = self.waypoints.shape[1]
-        q = np.tile(self.waypoints[-1], (len(times), 1))
-        qd = np.zeros((len(times), nq))
-        for seg in self._segments:
-            inside = (times >= seg.t0) & (times < seg.t0 + seg.duration)
-            if inside.any():
-                s, ds = seg.s_and_ds(times[inside] - seg.t0)
-                q[inside] = seg.a + s[:, None] * seg.delta
-                qd[inside] = ds[:, None] * seg.delta
+        """Positions and velocities at ``times`` [s] (clamped to [0, duration])."""
+        q, qd, _ = self.evaluate_all(times)
         return q, qd
 
     def sample(self, dt: float) -> Trajectory:
-        """The same motion sampled every ``dt`` seconds (the last sample at ``duration``)."""
+        """The same motion sampled at exactly ``t = k * dt`` (and the last sample at ``duration``)."""
         out = Trajectory.__new__(Trajectory)
-        out.__dict__.update({k: v for k, v in self.__dict__.items() if k not in ("t", "q", "qd", "dt")})
+        out.__dict__.update({k: v for k, v in self.__dict__.items() if k not in ("t", "q", "qd", "qdd", "dt")})
         out._sample(dt)
         return out
+
+    def to_dict(self, joint_names: list[str] | None = None) -> dict[str, Any]:
+        """A ``trajectory_msgs/JointTrajectory``-shaped dict: joint_names and points (positions,
+        velocities, accelerations, time_from_start in seconds)."""
+        names = list(joint_names) if joint_names is not None else [f"q{j}" for j in range(self.q.shape[1])]
+        return {"joint_names": names, "timing": self.timing, "duration_s": float(self.duration),
+                "points": [{"positions": q.tolist(), "velocities": qd.tolist(), "accelerations": qdd.tolist(),
+                            "time_from_start": float(t)} for t, q, qd, qdd in zip(self.t, self.q, self.qd, self.qdd)]}
 
     def __len__(self) -> int:
         return len(self.t)
 
     def __repr__(self) -> str:
-        return f"Trajectory({len(self.waypoints)} waypoints, {self.duration:.3f} s, {len(self.t)} samples)"
+        return (f"Trajectory({len(self.waypoints)} waypoints, {self.timing}, {self.duration:.3f} s, "
+                f"{len(self.t)} samples)")
+
+
+def prove_timed(motion: Any, trajectory: Trajectory, *, max_points: int = 200_000) -> bool:
+    """Prove the timed motion collision-free as executed (the curve, not only its waypoints).
+
+    Between two times ``t0 < t1`` every joint moves at most ``v_j * (t1 - t0)`` (its velocity limit),
+    so every arm point at most ``(t1 - t0) * (v @ radii)``: the interval is proven when the two ends'
+    rungs (:meth:`MotionChecker.rung_of`) add up to more than that; otherwise its middle time is
+    evaluated and the halves are judged the same way.
+    """
+    if trajectory.timing == "stop":  # exactly the proven straight segments
+        return True
+    speed = float(trajectory.velocity_limit @ motion.radii)
+    t = trajectory.t
+    rungs = motion.rung_of(trajectory.q)
+    if np.any(rungs < 0):
+        return False
+    lo, hi, r_lo, r_hi = t[:-1], t[1:], rungs[:-1], rungs[1:]
+    used = len(t)
+    while len(lo):
+        open_ = r_lo + r_hi <= (hi - lo) * speed
+        lo, hi, r_lo, r_hi = lo[open_], hi[open_], r_lo[open_], r_hi[open_]
+        if not len(lo):
+            return True
+        if used + len(lo) > max_points or np.any(hi - lo < 1e-9):
+            return False
+        mid = 0.5 * (lo + hi)
+        r_mid = motion.rung_of(trajectory.evaluate_all(mid)[0])
+        used += len(mid)
+        if np.any(r_mid < 0):
+            return False
+        lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+        r_lo, r_hi = np.concatenate([r_lo, r_mid]), np.concatenate([r_mid, r_hi])
+    return True
