@@ -320,3 +320,31 @@ def test_padding_that_cannot_be_kept_is_an_honest_failure(planar5):
         aw.plan(planar5, (22, 22), aw.paper_scene(2), padding=30.0)
     with pytest.raises(aw.InvalidInputError, match="padding"):
         aw.plan(planar5, (22, 22), padding=-1.0)
+
+
+# ----------------------------------------------------------------------------- joint-space goals
+def test_a_joint_goal_is_reached_exactly_by_a_proven_path(planar5):
+    scene = aw.paper_scene(2)
+    target = aw.plan(planar5, (22, 22), scene, seed=0, path=False).q  # some free configuration
+    p = aw.plan(planar5, aw.JointGoal(target), scene, start=START_BEHIND_OBSTACLE_1, seed=1)
+    assert p.success, p.message
+    assert p.found_by == "given" and "joint goal" in p.message
+    np.testing.assert_array_equal(p.q, target)
+    np.testing.assert_array_equal(p.path[-1], target)
+    np.testing.assert_array_equal(p.path[0], START_BEHIND_OBSTACLE_1)
+    assert all(free_2d(q) for q in dense(p.path))
+    assert p.error == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_colliding_or_malformed_joint_goal_is_refused_honestly(planar5):
+    scene = aw.paper_scene(2)
+    inside = np.radians([30.0, 0, 0, 0, 0])  # straight through obstacle 1
+    assert planar5.in_collision(inside, scene)
+    p = aw.plan(planar5, aw.JointGoal(inside), scene)
+    assert not p.success and p.status == "infeasible" and "joint goal collides" in p.message
+    with pytest.raises(aw.InvalidInputError, match="joint goal must be 5 finite"):
+        aw.plan(planar5, aw.JointGoal([0.0, 1.0]), scene)
+    with pytest.raises(aw.InvalidInputError, match="outside the joint limits"):
+        aw.plan(planar5, aw.JointGoal([0, 0, 0, 0, 10.0]), scene)
+    with pytest.raises(aw.InvalidInputError, match="joint goal must be"):
+        aw.plan(planar5, aw.JointGoal("ready"), scene)

@@ -131,3 +131,18 @@ class Goal:
         if not self.is_pose:
             return J[:3]
         return np.vstack([J[:3], self.rotation_weight * J[3:]])
+
+
+class JointGoal:
+    """A goal configuration instead of a tip goal: ``plan(robot, JointGoal(q), obstacles)`` checks that
+    ``q`` is inside the limits and collision-free and plans a path to exactly it (no search).
+
+    Args:
+        q: (nq,) joint values (rad, or length unit for prismatic joints).
+    """
+
+    def __init__(self, q: Any):
+        self.q = q
+
+    def __repr__(self) -> str:
+        return f"JointGoal({np.asarray(self.q).tolist()!r})"

@@ -17,10 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from .goal import default_tol  # noqa: F401 - part of this module's API
+from .goal import JointGoal, default_tol  # noqa: F401 - default_tol is part of this module's API
 from .optim.base import as_generator
 from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal, prove_timed
-from .problem import Problem, build_problem, check_start_free, infeasible_reason
+from .problem import Problem, build_problem, check_start_free, infeasible_reason, parse_goal_configuration
 from .report import report, report_infeasible, verify
 from .result import Plan
 from .robot import Robot
@@ -39,7 +39,9 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
     Args:
         robot: the arm.
         goal: tip position (x, y) (z = 0) or (x, y, z), or a pose (4x4 matrix or ``pin.SE3``), in
-            the world frame and the robot's units (:mod:`armswarm.goal`).
+            the world frame and the robot's units (:mod:`armswarm.goal`); or a
+            :class:`~armswarm.JointGoal` (a configuration: checked, not searched, and the path goes
+            to exactly it).
         obstacles: a :class:`Scene`, one obstacle, or a list of obstacles.
         start: (nq,) start configuration, inside the limits and collision-free; default zeros
             clipped to the limits. The path starts here.
@@ -82,6 +84,8 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
         not an exception; bad input raises :class:`~armswarm.InvalidInputError`.
     """
     started = time.perf_counter()
+    if isinstance(goal, JointGoal):
+        return _plan_to_configuration(robot, goal, obstacles, start, seed, settings, options, started)
     problem = build_problem(robot, goal, obstacles, start=start, settings=settings, **options)
     reason = infeasible_reason(problem)
     if reason is not None:
@@ -95,6 +99,29 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
         if q is not found.q:  # the path went to another goal configuration: check that one
             verdict = verify(problem, q)
     return report(problem, found, q, verdict, path_info, trajectory, seed, started)
+
+
+def _plan_to_configuration(robot: Any, goal: JointGoal, obstacles: ObstacleLike, start: Any, seed: Any,
+                           settings: PlanSettings | None, options: dict[str, Any], started: float) -> Plan:
+    """``plan()`` to a joint-space goal: the configuration is checked, not searched; the tip goal of
+    the report is its tip pose (so the error is 0), and the path goes to exactly that configuration."""
+    from .robot import as_robot
+
+    arm = as_robot(robot)
+    q_goal = parse_goal_configuration(arm, goal)
+    problem = build_problem(arm, arm.fk_pose(q_goal), obstacles, start=start, settings=settings, **options)
+    check_start_free(problem)
+    if problem.exact.in_collision(q_goal) or problem.search.in_collision(q_goal):
+        pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(q_goal)) or \
+            ", ".join(f"{a} with {b}" for a, b in problem.search.colliding_pairs(q_goal))
+        padding = f" (closer than padding={problem.settings.padding:g})" if problem.settings.padding > 0 else ""
+        return report_infeasible(problem, f"the joint goal collides{padding}: {pairs}", seed, started)
+    found = SearchResult(q=q_goal, found_by="given", found_free=True, polished=False, collision_weight=0.0)
+    verdict = verify(problem, q_goal)
+    path_info, trajectory = None, None
+    if problem.settings.path and verdict.ok(problem):
+        _, path_info, trajectory = _path_stage(problem, found, as_generator(seed).spawn(1)[0])
+    return report(problem, found, q_goal, verdict, path_info, trajectory, seed, started)
 
 
 def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator

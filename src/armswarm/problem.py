@@ -153,3 +153,23 @@ def check_start_free(problem: Problem) -> None:
             raise InvalidInputError(f"start configuration is closer than padding={padding:g} to an obstacle: {pairs}; "
                                     "choose a start that keeps the padding, or a smaller padding")
         raise InvalidInputError(f"start configuration is in collision: {pairs}")
+
+
+def parse_goal_configuration(robot: Robot, goal: Any) -> np.ndarray:
+    """A :class:`~armswarm.goal.JointGoal`'s configuration as (nq,) finite, inside the limits."""
+    arr = np.asarray(goal.q, dtype=float) if _is_numeric(goal.q) else None
+    if arr is None or arr.shape != (robot.nq,) or not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"a joint goal must be {robot.nq} finite joint values for {robot.name!r}, got {goal.q!r}")
+    outside = np.flatnonzero((arr < robot.lower) | (arr > robot.upper))
+    if len(outside):
+        details = ", ".join(f"{robot.joint_names[i]}={arr[i]:.4g} not in [{robot.lower[i]:.4g}, {robot.upper[i]:.4g}]"
+                            for i in outside)
+        raise InvalidInputError(f"the joint goal is outside the joint limits: {details}")
+    return arr
+
+
+def _is_numeric(value: Any) -> bool:
+    try:
+        return np.asarray(value).dtype.kind in "iuf"
+    except (TypeError, ValueError):
+        return False

@@ -65,6 +65,8 @@ def _tried(problem: Problem, found: SearchResult) -> str:
 
 
 def _found_how(problem: Problem, found: SearchResult) -> str:
+    if found.found_by == "given":
+        return "at the given joint goal"
     if found.found_by == "start":
         return "by a local solve from the start"
     if found.found_by == "seeds":
