@@ -32,7 +32,7 @@ from .errors import (
 from .kinematics import KinematicChain, chain_to, forward, is_prismatic
 from .scene import ObstacleLike, Scene, as_scene
 
-_MAX_CACHED_WORLDS = 32
+_MAX_CACHED_WORLDS = 64
 _HUGE_LIMIT = 1e10  # URDF parsers write +-DBL_MAX for "no limit"
 
 

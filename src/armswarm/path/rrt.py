@@ -16,9 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .motion import MotionChecker
+from .retreat import retreat_chains
 
 # How many times a segment that fails the proof is re-planned with finer sampling.
 REPAIR_ROUNDS = 3
+# RRT-Connect iterations without a connection after which both trees get their retreat chains.
+RETREAT_AFTER = 50
 
 
 @dataclass
@@ -81,7 +84,9 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
     ``step`` is the extension length in joint space (rad), default 5% of the joint box diagonal;
     with probability ``goal_bias`` a tree extends towards the other tree's root. Each node keeps
     whether it is within the planning margin, computed once; edges from such a node are checked
-    without the margin (:meth:`MotionChecker.segment_free`).
+    without the margin (:meth:`MotionChecker.segment_free`). After :data:`RETREAT_AFTER` iterations
+    without a connection, each tree grows the :func:`~armswarm.path.retreat.retreat_chains` of its
+    root (the tip backed out in straight lines), which lead out of narrow passages.
     """
     lo, hi = motion.robot.lower, motion.robot.upper
     step = 0.05 * float(np.linalg.norm(hi - lo)) if step is None else step
@@ -111,6 +116,12 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
     for it in range(1, max_iter + 1):
         if time.perf_counter() > deadline:
             return None, it
+        if it == RETREAT_AFTER:
+            for tree, other in ((trees[0], goal), (trees[1], start)):
+                for chain in retreat_chains(motion, tree.nodes[0], other):
+                    parent = 0
+                    for q in chain:
+                        parent = tree.add(q, parent, in_margin(q))
         a, b = trees[(it + 1) % 2], trees[it % 2]  # alternate which tree explores
         target = b.nodes[0] if rng.random() < goal_bias else lo + rng.random(len(lo)) * (hi - lo)
         ia, _ = extend(a, target)
