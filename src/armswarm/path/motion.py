@@ -5,7 +5,8 @@ A joint step ``dq`` moves any point of the arm by at most ``sum_j |dq_j| * r_j``
 collision world once and answers two questions:
 
 * :meth:`MotionChecker.segment_free`, the planner's check, is *sampled*: points at most
-  :data:`STEP_RAD` apart on every joint, tested in bisection order (end points, midpoint, quarter
+  :data:`STEP_RAD` apart on every joint and :data:`SAMPLE_BOUND_PER_REACH` x the reach apart in
+  motion bound, tested in bisection order (end points, midpoint, quarter
   points...) in one batched call that stops at the first collision, in the world with a small
   security margin (``resolution / 2``), so that planned paths keep a little clearance. A segment
   that ends at a configuration already closer than the margin to something (a goal deep in a
@@ -38,8 +39,9 @@ RESOLUTION_PER_REACH = 0.005
 # Coarsest rung of the proof's ladder, as a fraction of the reach.
 COARSE_MARGIN_PER_REACH = 1.0 / 16
 # Largest joint step between the samples of the planner's segment check (rad, or length unit for
-# prismatic joints).
+# prismatic joints), and largest motion bound between them, as a fraction of the reach.
 STEP_RAD = 0.05
+SAMPLE_BOUND_PER_REACH = 1.0 / 50
 
 
 def motion_bound(radii: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -77,6 +79,7 @@ class MotionChecker:
         reach = self.robot.reach
         self.resolution = RESOLUTION_PER_REACH * reach if resolution is None else float(resolution)
         self.step_rad = STEP_RAD if step_rad is None else float(step_rad)
+        self.sample_bound = SAMPLE_BOUND_PER_REACH * reach * self.step_rad / STEP_RAD
         finest = 0.5 * self.resolution
         margins = [finest]
         while margins[-1] * 2 < COARSE_MARGIN_PER_REACH * reach:
@@ -89,6 +92,11 @@ class MotionChecker:
         self._tiny = 1e-9 * reach
 
     # ----------------------------------------------------------------- sampled (planning)
+    def samples_between(self, a: np.ndarray, b: np.ndarray) -> int:
+        """How many steps the sampled check cuts the segment a -> b into (>= 1)."""
+        d = np.abs(b - a)
+        return max(1, math.ceil(float(d.max()) / self.step_rad), math.ceil(float(d @ self.radii) / self.sample_bound))
+
     def in_margin(self, q: np.ndarray) -> bool:
         """True when ``q`` is closer than the planning margin to an obstacle (or another link)."""
         return bool(self.planning_world.collide(self._to_pinocchio(np.asarray(q, dtype=float)[None]))[0])
@@ -97,7 +105,7 @@ class MotionChecker:
         """Sampled check of the straight segment a -> b (module docstring). ``margin``: test in the
         margin world (True), without (False), or decide from the end points (None)."""
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        n = max(1, math.ceil(float(np.abs(b - a).max()) / self.step_rad))
+        n = self.samples_between(a, b)
         s = _bisection_order(n)[:, None] / n
         if margin is None:
             margin = not (self.in_margin(a) or self.in_margin(b))
@@ -109,7 +117,7 @@ class MotionChecker:
         the first that collides: the part of the way that is free, (k, nq), k = 0 when the first
         step is blocked. ``margin`` as in :meth:`segment_free` (True: the margin world)."""
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        n = max(1, math.ceil(float(np.abs(b - a).max()) / self.step_rad))
+        n = self.samples_between(a, b)
         samples = a + (np.arange(1, n + 1) / n)[:, None] * (b - a)
         world = self.planning_world if margin else self.world
         hit = world.collide(self._to_pinocchio(samples))

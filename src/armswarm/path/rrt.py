@@ -108,7 +108,7 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
         free = prefix(near, new, margin=not (close or tree.margin[i]))
         if len(free) == 0:
             return -1, False
-        whole = len(free) == max(1, math.ceil(float(np.abs(new - near).max()) / motion.step_rad))
+        whole = len(free) == motion.samples_between(near, new)
         if whole:
             return tree.add(new.copy(), i, close), reached
         return tree.add(free[-1].copy(), i, in_margin(free[-1])), False
