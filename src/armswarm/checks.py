@@ -77,3 +77,12 @@ def number_text(text: str, what: str) -> float:
     if not math.isfinite(value):
         raise InvalidInputError(f"{what} {text.strip()!r} is not finite")
     return value
+
+
+def is_number_text(text: str) -> bool:
+    """True when ``text`` reads as a float (finite or not)."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

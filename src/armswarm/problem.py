@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from .collision import CollisionWorld
-from .errors import InvalidInputError
+from .errors import InvalidInputError, UnknownChoiceError
 from .goal import Goal
 from .robot import Robot, as_robot
 from .scene import ObstacleLike, Scene, as_scene
@@ -77,9 +77,12 @@ class Problem:
 
 
 def parse_start(robot: Robot, start: Any) -> np.ndarray:
-    """``start`` as (nq,) inside the limits; None is the zero configuration clipped to the limits."""
+    """``start`` as (nq,) inside the limits; None is the zero configuration clipped to the limits, a
+    string one of ``robot.named_states`` (the SRDF's ``group_state``s)."""
     if start is None:
         return np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
+    if isinstance(start, str):
+        start = named_state(robot, start)
     arr = np.asarray(start, dtype=float)
     if arr.shape != (robot.nq,) or not np.all(np.isfinite(arr)):
         raise InvalidInputError(f"start must be {robot.nq} finite joint values for {robot.name!r}, got {start!r}")
@@ -89,6 +92,20 @@ def parse_start(robot: Robot, start: Any) -> np.ndarray:
                             for i in outside)
         raise InvalidInputError(f"start is outside the joint limits: {details}")
     return arr
+
+
+def named_state(robot: Robot, name: str) -> np.ndarray:
+    """The configuration of the named state ``name`` (``robot.named_states``), or
+    :class:`~armswarm.UnknownChoiceError` listing the known names."""
+    states = robot.named_states
+    if name not in states:
+        if not states:
+            raise InvalidInputError(
+                f"start {name!r} is not a named state: {robot.name!r} has none (named states come from an SRDF's "
+                "group_state entries: pass srdf= when loading the robot), so give start as "
+                f"{robot.nq} joint values")
+        raise UnknownChoiceError(f"named state of {robot.name!r}", name, states)
+    return np.array(states[name])
 
 
 def handover_cost(goal: Goal, reach: float, settings: PlanSettings) -> float:
@@ -144,8 +161,43 @@ def infeasible_reason(problem: Problem) -> str | None:
     return None
 
 
+# A joint within this fraction of its range from a limit counts as "at its limit" in messages.
+AT_LIMIT_FRACTION = 1e-6
+
+
+def joints_at_limits(robot: Robot, q: np.ndarray) -> list[str]:
+    """``name=value (lower/upper limit)`` for each joint of ``q`` (nq,) at one of its limits."""
+    slack = AT_LIMIT_FRACTION * (robot.upper - robot.lower)
+    out = []
+    for i, name in enumerate(robot.joint_names):
+        for side, limit in (("lower", robot.lower[i]), ("upper", robot.upper[i])):
+            if abs(q[i] - limit) <= slack[i]:
+                out.append(f"{name}={q[i]:.4g} ({side} limit)")
+    return out
+
+
+def start_collision_message(problem: Problem) -> str:
+    """Why the start collides: the colliding pairs, its clearance, the joints at their limits, and
+    which starts to try instead (the robot's collision-free named states)."""
+    robot, world, q = problem.robot, problem.exact, problem.start
+    pairs = ", ".join(f"{a} with {b}" for a, b in world.colliding_pairs(q)) or "no pair named"
+    clearance = float(world.clearance(q))
+    text = f"start configuration is in collision: {pairs} (clearance {clearance:.3g}, negative = penetration)"
+    limits = joints_at_limits(robot, q)
+    if limits:
+        text += f"; joints at their limits: {', '.join(limits)}"
+    free = [name for name, state in robot.named_states.items()
+            if robot.within_limits(state) and not world.in_collision(state)]
+    if free:
+        text += f"; try a collision-free named state: start={free[0]!r} (free: {', '.join(free)})"
+    else:
+        text += "; give start= a collision-free configuration"
+        if robot.named_states:
+            text += f" (the named states {', '.join(robot.named_states)} collide here too)"
+    return text
+
+
 def check_start_free(problem: Problem) -> None:
-    """Raise :class:`~armswarm.InvalidInputError` naming the colliding pairs when the start collides."""
+    """Raise :class:`~armswarm.InvalidInputError` when the start collides (:func:`start_collision_message`)."""
     if problem.exact.in_collision(problem.start):
-        pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(problem.start))
-        raise InvalidInputError(f"start configuration is in collision: {pairs}")
+        raise InvalidInputError(start_collision_message(problem))

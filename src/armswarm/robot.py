@@ -67,6 +67,13 @@ class Robot:
             (``self_pair_indices``: the same as indices into ``collision_model``).
         dropped_self_pairs: pairs left out because they touch in the neutral configuration
             (only when no SRDF was given).
+        named_states: the SRDF's ``group_state``s, name -> (nq,) configuration (read-only), e.g.
+            the Panda's ``"default"``; ``plan(..., start="default")`` starts there. A state sets the
+            joints it names (joints of this robot only: locked ones are ignored); the others stay
+            at the reference configuration (zeros clipped to the limits). Empty without an SRDF.
+        srdf_path: the SRDF file, or None.
+        visual_model: the ``pin.GeometryModel`` drawn for robots made by :meth:`from_pinocchio`
+            with one (URDF robots read their ``<visual>`` elements when drawn), else None.
     """
 
     def __init__(
@@ -80,6 +87,14 @@ class Robot:
         source: str = "<string>",
         urdf_path: str | os.PathLike | None = None,
     ):
+        if not isinstance(urdf_text, str):
+            if _pinocchio_parts(urdf_text) is not None:  # aw.Robot(RobotWrapper): the same as from_pinocchio
+                self._init_from_pinocchio(urdf_text, None, None, tip=tip, srdf=srdf, locked_joints=locked_joints)
+                return
+            raise InvalidInputError(
+                "Robot() takes URDF text (or a pin.RobotWrapper / (model, collision_model)); use "
+                "aw.Robot.from_urdf(path), aw.load_robot(name) or aw.Robot.from_pinocchio(...), "
+                f"got {type(urdf_text).__name__}")
         root = _parse_urdf_xml(urdf_text, source)
         self.name = root.get("name", "robot")
         self.urdf_text = urdf_text
@@ -89,6 +104,8 @@ class Robot:
         if self.urdf_path is not None:
             dirs.append(str(self.urdf_path.parent))
         self.package_dirs = tuple(dirs)
+        self.visual_model: pin.GeometryModel | None = None
+        self._pinocchio_models: tuple | None = None
         self._init_args: dict[str, Any] = dict(
             tip=tip, package_dirs=dirs, srdf=None if srdf is None else str(srdf),
             locked_joints=None if locked_joints is None else dict(locked_joints), source=source,
@@ -103,13 +120,58 @@ class Robot:
                 geometry = pin.buildGeomFromUrdfString(model, urdf_text, pin.COLLISION, package_dirs=list(dirs))
         except (ValueError, RuntimeError) as exc:
             raise RobotModelError(f"cannot build a robot from {source}: {exc}") from None
+        self._setup(model, geometry, tip, srdf, locked_joints)
+
+    def _setup(self, model: pin.Model, geometry: pin.GeometryModel, tip: str | None,
+               srdf: str | os.PathLike | None, locked_joints: Mapping[str, float] | None) -> None:
+        """Lock joints, check the model, read the SRDF and bind (shared by URDF and Pinocchio robots)."""
+        source = self.source
         if locked_joints:
-            model, geometry = self._lock(model, geometry, locked_joints, source)
+            model, (geometry, *visual) = self._lock(
+                model, [geometry] + ([self.visual_model] if self.visual_model is not None else []),
+                locked_joints, source)
+            if visual:
+                self.visual_model = visual[0]
         if model.nv == 0:
             raise RobotModelError(f"{source} has no movable joint: nothing to plan for")
         if srdf is not None and not Path(srdf).is_file():
             raise RobotFileNotFoundError(f"SRDF file not found: {srdf}")
+        self.srdf_path = None if srdf is None else Path(srdf).resolve()
         self._bind(model, geometry, tip, srdf=None if srdf is None else str(srdf))
+        self.named_states = self._read_named_states()
+
+    def _init_from_pinocchio(self, model_or_wrapper: Any, collision_model: pin.GeometryModel | None,
+                             visual_model: pin.GeometryModel | None, *, tip: str | None,
+                             srdf: str | os.PathLike | None, locked_joints: Mapping[str, float] | None) -> None:
+        parts = _pinocchio_parts(model_or_wrapper)
+        if parts is None:
+            raise InvalidInputError(
+                "from_pinocchio needs a pin.RobotWrapper, a pin.Model (with collision_model=...) or a tuple "
+                f"(model, collision_model[, visual_model]), got {type(model_or_wrapper).__name__}")
+        model, own_collision, own_visual = parts
+        collision_model = own_collision if collision_model is None else collision_model
+        visual_model = own_visual if visual_model is None else visual_model
+        if not isinstance(collision_model, pin.GeometryModel):
+            raise InvalidInputError(
+                "from_pinocchio needs the robot's collision geometry: pass collision_model= a pin.GeometryModel "
+                "(e.g. pin.buildGeomFromUrdf(model, urdf_path, pin.COLLISION)), "
+                f"got {type(collision_model).__name__}")
+        if visual_model is not None and not isinstance(visual_model, pin.GeometryModel):
+            raise InvalidInputError(f"visual_model must be a pin.GeometryModel or None, got {type(visual_model).__name__}")
+        # private copies: the caller may go on changing theirs
+        model, collision_model = pin.Model(model), collision_model.copy()
+        visual_model = None if visual_model is None else visual_model.copy()
+        self.name = model.name or "robot"
+        self.urdf_text = None
+        self.source = f"<pinocchio model {self.name}>"
+        self.urdf_path = None
+        self.package_dirs = ()
+        self.visual_model = visual_model
+        self._pinocchio_models = (pin.Model(model), collision_model.copy(),
+                                  None if visual_model is None else visual_model.copy())
+        self._init_args = dict(tip=tip, srdf=None if srdf is None else str(srdf),
+                               locked_joints=None if locked_joints is None else dict(locked_joints))
+        self._setup(model, collision_model, tip, srdf, locked_joints)
 
     def _bind(self, model: pin.Model, geometry: pin.GeometryModel, tip: str | None, *, srdf: str | None = None,
               self_pairs: list[tuple[int, int]] | None = None) -> None:
@@ -161,6 +223,37 @@ class Robot:
             raise RobotFileNotFoundError(f"URDF file not found: {path}")
         return cls(path.read_text(), tip=tip, package_dirs=package_dirs, srdf=srdf,
                    locked_joints=locked_joints, source=str(path), urdf_path=path)
+
+    @classmethod
+    def from_pinocchio(
+        cls,
+        model_or_wrapper: Any,
+        collision_model: pin.GeometryModel | None = None,
+        visual_model: pin.GeometryModel | None = None,
+        *,
+        tip: str | None = None,
+        srdf: str | os.PathLike | None = None,
+        locked_joints: Mapping[str, float] | None = None,
+    ) -> Robot:
+        """A robot from Pinocchio models you already hold (``robot_descriptions``' or Pinocchio's loaders).
+
+        Args:
+            model_or_wrapper: a ``pin.RobotWrapper`` (its ``model``, ``collision_model`` and
+                ``visual_model`` are used), a ``pin.Model``, or a tuple ``(model, collision_model)`` /
+                ``(model, collision_model, visual_model)`` as ``pin.buildModelsFromUrdf`` returns.
+            collision_model, visual_model: ``pin.GeometryModel``s that replace the wrapper's (a bare
+                ``pin.Model`` needs ``collision_model``); the visual one is only drawn.
+            tip, srdf, locked_joints: as for :meth:`from_urdf`. Self-collision pairs follow the same
+                rules as for a URDF (non-adjacent links minus the SRDF's disabled pairs); the
+                geometry model's own ``collisionPairs`` are not read.
+
+        The models are copied, so changing them afterwards does not change the robot. Such a robot
+        pickles (for worker processes) through Pinocchio's own serialisation.
+        """
+        robot = object.__new__(cls)
+        robot._init_from_pinocchio(model_or_wrapper, collision_model, visual_model, tip=tip, srdf=srdf,
+                                   locked_joints=locked_joints)
+        return robot
 
     @classmethod
     def from_urdf_string(cls, urdf_text: str, tip: str | None = None,
@@ -229,8 +322,10 @@ class Robot:
         out = object.__new__(Robot)
         out.name, out.urdf_text, out.source = self.name, self.urdf_text, self.source
         out.urdf_path, out.package_dirs = self.urdf_path, self.package_dirs
+        out.visual_model, out._pinocchio_models, out.srdf_path = self.visual_model, self._pinocchio_models, self.srdf_path
         out._init_args = {**self._init_args, "convex_hulls": True}
         out._bind(self.model, hulls, self.tip, self_pairs=self.self_pair_indices)
+        out.named_states = self.named_states
         out.dropped_self_pairs = self.dropped_self_pairs
         out.exact_mesh_links = sorted(exact[i].name for i in keep_mesh)
         return out
@@ -239,11 +334,14 @@ class Robot:
         """:attr:`convex_hulls` (kept for callers of the method form)."""
         return self.convex_hulls
 
-    def __reduce__(self):  # pin.Model is rebuilt from the URDF text, so robots cross process boundaries
+    def __reduce__(self):  # rebuilt from the URDF text (or Pinocchio's serialisation): robots cross processes
+        if self.urdf_text is None:
+            return (_rebuild_pinocchio_robot, (self._pinocchio_models, self._init_args))
         return (_rebuild_robot, (self.urdf_text, self._init_args))
 
     @staticmethod
-    def _lock(model: pin.Model, geometry: pin.GeometryModel, locked: Mapping[str, float], source: str):
+    def _lock(model: pin.Model, geometries: list[pin.GeometryModel], locked: Mapping[str, float], source: str
+              ) -> tuple[pin.Model, list[pin.GeometryModel]]:
         q_ref = pin.neutral(model)
         ids = []
         movable = [n for n in model.names[1:]]
@@ -255,8 +353,8 @@ class Robot:
                 raise RobotModelError(f"can only lock 1-coordinate joints; {name!r} has {model.joints[jid].nq}")
             q_ref[model.joints[jid].idx_q] = float(value)
             ids.append(jid)
-        reduced, (reduced_geometry,) = pin.buildReducedModel(model, [geometry], ids, q_ref)
-        return reduced, reduced_geometry
+        reduced, reduced_geometries = pin.buildReducedModel(model, list(geometries), ids, q_ref)
+        return reduced, list(reduced_geometries)
 
     def _read_joints(self, source: str) -> None:
         model = self.model
@@ -295,6 +393,36 @@ class Robot:
         self.neutral_pin = pin.neutral(model)
         # "neutral" for dropping self-collision pairs in contact: zeros clipped into the limits
         self.reference_pin = self.to_pinocchio(np.clip(np.zeros((1, self.nq)), self.lower, self.upper))[0]
+
+    def _read_named_states(self) -> dict[str, np.ndarray]:
+        """The SRDF's ``group_state``s as configurations (see :attr:`named_states`)."""
+        if self.srdf_path is None:
+            return {}
+        try:
+            root = ET.parse(self.srdf_path).getroot()
+        except ET.ParseError as exc:
+            raise RobotModelError(f"malformed SRDF XML in {self.srdf_path}: {exc}") from None
+        index = {name: i for i, name in enumerate(self.joint_names)}
+        reference = np.clip(np.zeros(self.nq), self.lower, self.upper)
+        states: dict[str, np.ndarray] = {}
+        for element in root.iter("group_state"):
+            name = element.get("name")
+            q, set_any = reference.copy(), False
+            for joint in element.iter("joint"):
+                i = index.get(joint.get("name", ""))
+                if i is None:
+                    continue  # a locked joint (the fingers) or one of another chain
+                try:
+                    q[i] = float(joint.get("value", "").split()[0])
+                except (ValueError, IndexError):
+                    raise RobotModelError(f"{self.srdf_path}: group_state {name!r} gives joint "
+                                          f"{joint.get('name')!r} the value {joint.get('value')!r}, not a number"
+                                          ) from None
+                set_any = True
+            if name and set_any:
+                q.flags.writeable = False
+                states[name] = q
+        return states
 
     def _pick_tip(self, tip: str | None) -> tuple[str, int]:
         model = self.model
@@ -439,6 +567,25 @@ class Robot:
         return self.collision_world(obstacles).colliding_pairs(q)
 
 
+def _pinocchio_parts(value: Any) -> tuple[pin.Model, Any, Any] | None:
+    """(model, collision_model or None, visual_model or None) of a RobotWrapper, a pin.Model or a
+    (model, collision[, visual]) tuple; None for anything else."""
+    if isinstance(value, pin.Model):
+        return value, None, None
+    if isinstance(value, tuple) and 1 <= len(value) <= 3 and isinstance(value[0], pin.Model):
+        return (*value, None, None)[:3]
+    if isinstance(getattr(value, "model", None), pin.Model):  # pin.RobotWrapper (or one like it)
+        return value.model, getattr(value, "collision_model", None), getattr(value, "visual_model", None)
+    return None
+
+
+def _rebuild_pinocchio_robot(models: tuple, init_args: dict[str, Any]) -> Robot:
+    args = dict(init_args)
+    hulls = args.pop("convex_hulls", False)
+    robot = Robot.from_pinocchio(models, **args)
+    return robot.convex_hulls if hulls else robot
+
+
 def _rebuild_robot(urdf_text: str, init_args: dict[str, Any]) -> Robot:
     args = dict(init_args)
     hulls = args.pop("convex_hulls", False)
@@ -452,5 +599,9 @@ def as_robot(value: Any, what: str = "robot") -> Robot:
     """``value`` when it is a :class:`Robot`, else :class:`~armswarm.InvalidInputError` saying how to make one."""
     if isinstance(value, Robot):
         return value
+    if _pinocchio_parts(value) is not None:  # converted once by the caller, so its collision caches last
+        raise InvalidInputError(
+            f"{what} must be an armswarm.Robot, got a Pinocchio {type(value).__name__}: convert it once with "
+            "robot = aw.Robot.from_pinocchio(model_or_wrapper, tip=..., locked_joints=...) and pass that")
     raise InvalidInputError(f"{what} must be an armswarm.Robot (aw.load_robot(name) or aw.Robot.from_urdf(path)), "
                             f"got {type(value).__name__}")

@@ -57,6 +57,8 @@ def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, sw
     p.add_argument("--robot", default="planar5", help=f"named robot ({', '.join(robot_names())}) or a URDF path")
     p.add_argument("--tip", help="tip frame (default: the last link of the chain)")
     p.add_argument("--package-dir", action="append", default=[], help="folder for package:// mesh paths (repeatable)")
+    p.add_argument("--srdf", default=None, metavar="FILE",
+                   help="SRDF of the robot: its disabled collision pairs and named states (group_state)")
     p.add_argument("--scene", default="free", help=f"named scene ({', '.join(scene_names())}) or a .toml/.json file")
     p.add_argument("--method", default="pso-c", choices=METHODS)
     seed_help = ("the run's seed (>= 0); each task's seed is derived from it and the task's identity"
@@ -107,8 +109,18 @@ def show_progress(args: argparse.Namespace) -> bool:
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:
-    """``--robot`` (a name or a URDF path) with ``--tip`` and ``--package-dir``."""
-    return load_robot(args.robot, tip=args.tip, package_dirs=args.package_dir or None)
+    """``--robot`` (a name or a URDF path) with ``--tip``, ``--package-dir`` and ``--srdf``."""
+    return load_robot(args.robot, tip=args.tip, package_dirs=args.package_dir or None,
+                      srdf=getattr(args, "srdf", None))
+
+
+def start_from_args(values: list[str] | None) -> str | list[float] | None:
+    """``--start``: one name (a named state of the robot) or joint values."""
+    if values is None:
+        return None
+    if len(values) == 1 and not checks.is_number_text(values[0]):
+        return values[0]
+    return [checks.number_text(v, "--start:") for v in values]
 
 
 def settings_from_args(args: argparse.Namespace, **overrides: Any) -> PlanSettings:

@@ -120,6 +120,11 @@ class ArmDrawing:
     def _visual_parts(self) -> list[Part] | None:
         """Parts from the URDF's ``<visual>`` elements, or None when there are none (or they fail to load)."""
         robot = self.robot
+        own = getattr(robot, "visual_model", None)  # a Pinocchio robot's visual model, already reduced
+        if own is not None:
+            return self._parts_of_visual(own) if own.ngeoms else None
+        if getattr(robot, "urdf_text", None) is None:
+            return None
         dirs = list(robot.package_dirs)
         try:
             with warnings.catch_warnings():
@@ -149,6 +154,9 @@ class ArmDrawing:
             warnings.warn(f"the visual model of {robot.name!r} does not match its kinematic model; drawing its "
                           "collision shapes", stacklevel=3)
             return None
+        return self._parts_of_visual(visual)
+
+    def _parts_of_visual(self, visual: pin.GeometryModel) -> list[Part] | None:
         parts: list[Part] = []
         names: set[str] = set()
         for go in visual.geometryObjects:
