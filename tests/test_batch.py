@@ -84,7 +84,7 @@ def test_a_missing_goals_file_is_a_file_not_found_input_error(tmp_path):
 def test_one_row_per_goal_with_q_columns_and_seeds_from_the_goal_id(full_run, planar5):
     out, result = full_run
     rows = read_rows(out)
-    assert list(rows[0]) == solution_columns(5)
+    assert list(rows[0]) == solution_columns(planar5.joint_names)
     assert sorted(r["id"] for r in rows) == sorted(i for i, _, _ in GOALS)
     assert (result.goals, result.ran, result.done_before) == (8, 8, 0)
     assert result.solved == sum(r["success"] == "True" for r in rows) and result.solved + result.failed == 8
@@ -102,7 +102,7 @@ def test_resume_after_a_line_cut_mid_write_completes_without_duplicates(full_run
     lines = reference.read_bytes().splitlines(keepends=True)
     out = tmp_path / "cut.csv"
     out.write_bytes(b"".join(lines[:4]) + lines[4][:25])  # header, 3 rows, and a row cut mid-write
-    assert completed_goals(out, solution_columns(5)) == {r["id"]: r["success"] == "True"
+    assert completed_goals(out, solution_columns(planar5.joint_names)) == {r["id"]: r["success"] == "True"
                                                          for r in read_rows(reference)[:3]}
     assert out.read_bytes().endswith(b"\n")  # the cut line is gone
     goals = [BatchGoal(i, (x, y, 0.0)) for i, x, y in GOALS]

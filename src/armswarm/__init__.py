@@ -1,5 +1,6 @@
 """armswarm: collision-free goal reaching and trajectory planning for redundant arms with DE and PSO."""
 
+from .batch import ManySolutions, solve_many
 from .errors import ArmswarmError, InvalidInputError, RobotModelError, SceneError, UnknownChoiceError
 from .library import bundled_robots, load_robot, robot_catalogue, robot_names, robot_path
 from .optim import OptimizeResult, minimize
@@ -16,6 +17,6 @@ __version__ = "0.1.0"
 __all__ = [
     "ArmswarmError", "InvalidInputError", "RobotModelError", "SceneError", "UnknownChoiceError",
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
-    "minimize", "OptimizeResult", "plan", "Plan", "PlanSettings", "Problem", "build_problem",
+    "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "PlanSettings", "Problem", "build_problem",
     "Box", "Capsule", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]

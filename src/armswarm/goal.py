@@ -1,7 +1,8 @@
 """Goals for the tip: a position, or a full pose (position + orientation) with its own tolerance.
 
 Accepted forms: a 2-vector (x, y; z = 0, for planar arms), a 3-vector (x, y, z), a 4x4 homogeneous
-matrix, or a ``pin.SE3``, all in the world frame and the robot's length unit. A :class:`Goal` is plain
+matrix (:func:`pose_matrix` builds one from a position and a quaternion (w, x, y, z) or URDF
+roll-pitch-yaw), or a ``pin.SE3``, all in the world frame and the robot's length unit. A :class:`Goal` is plain
 data: it measures tip poses handed to it (it never calls the robot). Orientation error is the angle
 of the rotation between the tip's orientation and the goal's (:func:`rotation_angle`, rad).
 """
@@ -40,6 +41,55 @@ def rotation_angle(R_goal: np.ndarray, R: np.ndarray) -> np.ndarray | float:
     sx, sy, sz = M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]
     angle = np.arctan2(0.5 * np.sqrt(sx * sx + sy * sy + sz * sz), cos)
     return float(angle) if np.ndim(angle) == 0 else angle
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """(3, 3) rotation of URDF roll-pitch-yaw angles (rad): about the fixed x, then y, then z axes,
+    ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    return np.array(pin.rpy.rpyToMatrix(float(roll), float(pitch), float(yaw)))
+
+
+def quaternion_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
+    """(3, 3) rotation of a unit quaternion given scalar first (w, x, y, z), as in Eigen's constructor
+    and ROS's ``geometry_msgs/Quaternion`` fields; a norm off 1 by more than 1e-6 is refused."""
+    quat = np.array([w, x, y, z], dtype=float)
+    norm = float(np.linalg.norm(quat)) if np.all(np.isfinite(quat)) else math.nan
+    if not abs(norm - 1.0) <= 1e-6:
+        raise InvalidInputError(f"a quaternion (w, x, y, z) must be finite with norm 1, got {quat.tolist()} "
+                                f"(norm {norm:.6g})")
+    return np.array(pin.Quaternion(*quat).matrix())
+
+
+def matrix_quaternion(rotation: np.ndarray) -> tuple[float, float, float, float]:
+    """The unit quaternion (w, x, y, z) of a rotation matrix, with w >= 0."""
+    q = pin.Quaternion(np.asarray(rotation, dtype=float))
+    wxyz = np.array([q.w, q.x, q.y, q.z])
+    wxyz = wxyz if wxyz[0] >= 0 else -wxyz
+    return tuple(float(v) for v in wxyz)
+
+
+def pose_matrix(position: Any, *, quat: Any = None, rpy: Any = None) -> np.ndarray:
+    """A 4x4 pose goal from a position (3,) and an orientation: ``quat`` (w, x, y, z) or ``rpy`` (roll,
+    pitch, yaw in rad about the fixed x, y, z axes, as in URDF); exactly one of them."""
+    if (quat is None) == (rpy is None):
+        raise InvalidInputError("a pose needs exactly one orientation: a quaternion (w, x, y, z) or roll, pitch, "
+                                "yaw")
+    p = np.asarray(position, dtype=float).reshape(-1)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise InvalidInputError(f"a pose goal needs a finite position (x, y, z), got {np.asarray(position).tolist()}")
+    m = np.eye(4)
+    if quat is not None:
+        q = np.asarray(quat, dtype=float).reshape(-1)
+        if q.shape != (4,):
+            raise InvalidInputError(f"a quaternion has 4 values (w, x, y, z), got {len(q)}")
+        m[:3, :3] = quaternion_matrix(*q)
+    else:
+        r = np.asarray(rpy, dtype=float).reshape(-1)
+        if r.shape != (3,) or not np.all(np.isfinite(r)):
+            raise InvalidInputError(f"roll, pitch, yaw are 3 finite angles (rad), got {r.tolist()}")
+        m[:3, :3] = rpy_matrix(*r)
+    m[:3, 3] = p
+    return m
 
 
 @dataclass(frozen=True)

@@ -106,11 +106,12 @@ class Plan:
         return save_plan_html(self, path, swarm=swarm)
 
     def row(self) -> dict[str, Any]:
-        """The plan as flat named columns: scalars only (``q0..q{nq-1}`` for ``q``; ``path_waypoints`` and
-        ``duration_s`` are None without a certified path), in a fixed order."""
+        """The plan as flat named columns: scalars only (``q0..q{nq-1}`` for ``q``, in the order of
+        ``robot.joint_names``; ``path_waypoints`` and ``duration_s`` are None without a certified path,
+        ``rotation_error`` for a position goal), in a fixed order."""
         out: dict[str, Any] = {
             "success": bool(self.success), "status": self.status, "error": float(self.error),
-            "rotation_error": float(self.rotation_error), "clearance": float(self.clearance),
+            "rotation_error": self._rotation_error(), "clearance": float(self.clearance),
             "swarm_error": float(self.swarm_error), "swarm_success": bool(self.swarm_success),
             "found_by": self.found_by, "local_solves": int(self.local_solves),
             "polished": bool(self.polished), "iterations": int(self.iterations),
@@ -125,14 +126,19 @@ class Plan:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (lists and plain numbers)."""
+        """JSON-ready summary (lists and plain numbers). ``q``, ``start`` and ``path`` rows are in the order
+        of ``joint_names``; ``goal`` is a position of ``tip_frame``; ``rotation_error`` and ``rot_tol``
+        are None for position goals."""
         return {
             "success": self.success, "status": self.status, "message": self.message,
             "q": self.q.tolist(), "error": self.error, "clearance": _finite_or_none(self.clearance),
             "iterations": self.iterations, "evaluations": self.evaluations, "time_s": self.time_s,
             "swarm_error": _finite_or_none(self.swarm_error), "swarm_time_s": self.swarm_time_s,
             "polished": self.polished, "found_by": self.found_by, "local_solves": self.local_solves,
-            "swarm_success": self.swarm_success, "rotation_error": self.rotation_error,
+            "swarm_success": self.swarm_success, "rotation_error": self._rotation_error(),
+            "rot_tol": None if self.goal_rotation is None else self.rot_tol,
+            "joint_names": None if self.robot is None else list(self.robot.joint_names),
+            "tip_frame": None if self.robot is None else self.robot.tip,
             "goal_rotation": None if self.goal_rotation is None else self.goal_rotation.tolist(),
             "method": self.method, "goal": self.goal.tolist(), "tol": self.tol, "start": self.start.tolist(),
             "seed": self.seed if isinstance(self.seed, (int, type(None))) else str(self.seed),
@@ -142,6 +148,10 @@ class Plan:
             "robot": None if self.robot is None else self.robot.name,
             "scene": None if self.scene is None else self.scene.name,
         }
+
+    def _rotation_error(self) -> float | None:
+        """The orientation error for pose goals; None (JSON null, an empty CSV cell) for position goals."""
+        return None if self.goal_rotation is None else float(self.rotation_error)
 
     def summary(self) -> str:
         """A few readable lines for a terminal."""

@@ -11,6 +11,7 @@ from typing import Any
 from .. import checks
 from ..errors import InvalidInputError
 from ..executor import DEFAULT_CONNECT_TIMEOUT_S, Executor
+from ..goal import pose_matrix
 from ..library import load_robot, robot_names
 from ..optim import METHODS
 from ..robot import Robot
@@ -112,6 +113,25 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     """``--robot`` (a name or a URDF path) with ``--tip``, ``--package-dir`` and ``--srdf``."""
     return load_robot(args.robot, tip=args.tip, package_dirs=args.package_dir or None,
                       srdf=getattr(args, "srdf", None))
+
+
+def add_orientation_args(p: argparse.ArgumentParser) -> None:
+    """``--quat W X Y Z`` or ``--rpy R P Y``: the orientation of a pose goal (with ``--goal X Y Z``)."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--quat", type=float, nargs=4, default=None, metavar=("W", "X", "Y", "Z"),
+                       help="goal orientation as a unit quaternion, scalar first (w x y z), world frame")
+    group.add_argument("--rpy", type=float, nargs=3, default=None, metavar=("R", "P", "Y"),
+                       help="goal orientation as roll pitch yaw in rad, about the fixed x, y, z axes in that order "
+                            "(as in URDF: R = Rz(yaw) Ry(pitch) Rx(roll))")
+
+
+def goal_from_args(args: argparse.Namespace) -> Any:
+    """``--goal`` as a position, or with ``--quat`` / ``--rpy`` a 4x4 pose (:func:`armswarm.goal.pose_matrix`)."""
+    if args.quat is None and args.rpy is None:
+        return args.goal
+    if len(args.goal) != 3:
+        raise InvalidInputError(f"a pose goal (--quat or --rpy) needs --goal X Y Z, got {len(args.goal)} values")
+    return pose_matrix(args.goal, quat=args.quat, rpy=args.rpy)
 
 
 def start_from_args(values: list[str] | None) -> str | list[float] | None:

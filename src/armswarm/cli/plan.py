@@ -7,13 +7,14 @@ import json
 
 from ..planner import plan
 from ..scenarios import load_scene
-from .common import EXIT_FAILED, EXIT_OK, add_problem_args, robot_from_args, settings_from_args, start_from_args
+from .common import (EXIT_FAILED, EXIT_OK, add_orientation_args, add_problem_args, goal_from_args,
+                     robot_from_args, settings_from_args, start_from_args)
 
 
 def run(args: argparse.Namespace) -> int:
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
-    result = plan(robot, args.goal, scene, start=start_from_args(args.start), seed=args.seed,
+    result = plan(robot, goal_from_args(args), scene, start=start_from_args(args.start), seed=args.seed,
                   settings=settings_from_args(args))
     html = result.save_html(args.html, swarm=not args.no_swarm) if args.html else None
     if args.json:
@@ -31,7 +32,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_problem_args(p, seed_default=None, swarm_tol_default="auto", time_budget_default=1.0,
                      swarm_tol_help="goal cost at which the swarm hands over to the polish: auto (default, reach / "
                                     "10), tol (the swarm alone meets the tolerance, as in the paper) or a number")
-    p.add_argument("--goal", type=float, nargs="+", required=True, metavar="X", help="goal position: X Y [Z]")
+    p.add_argument("--goal", type=float, nargs="+", required=True, metavar="X",
+                   help="goal position of the tip: X Y [Z] (world frame, the robot's length unit)")
+    add_orientation_args(p)
     p.add_argument("--start", nargs="+", default=None, metavar="Q",
                    help="start configuration: joint values (rad), or the name of one of the robot's named states "
                         "(an SRDF group_state, e.g. default for the Panda)")

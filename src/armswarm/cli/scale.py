@@ -131,14 +131,17 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     """Add ``batch`` to an ``add_subparsers()`` object; returns its parser."""
     p = subparsers.add_parser(
         "batch", help="solve many goals from a CSV, streaming solutions to a CSV (resumable)",
-        description="Solve every goal of GOALS (CSV with columns x, y[, z][, id]) and append one row per goal to "
-                    "OUT as it finishes (id, x, y, z, success, status, error, clearance, swarm_error, iterations, "
-                    "evaluations, time_s, seed, q0..q{nq-1}, path_waypoints, duration_s, message). --resume "
+        description="Solve every goal of GOALS (CSV with columns x, y[, z][, id], and for pose goals qw, qx, qy, qz "
+                    "(unit quaternion, scalar first) or roll, pitch, yaw (rad, fixed x-y-z axes as in URDF)) and "
+                    "append one row per goal to OUT as it finishes (id, x, y, z, [qw..qz,] success, status, error, "
+                    "[rotation_error,] clearance, swarm_error, iterations, evaluations, time_s, seed, q0..q{nq-1}, "
+                    "the same under the joint names, path_waypoints, duration_s, message). --resume "
                     "solves only the goals not yet in OUT. Exit 0 if every goal was solved, 1 if some were not.")
     add_problem_args(p, seed_default=0, swarm_tol_default="auto", time_budget_default=None,
                      swarm_tol_help="goal cost at which the swarm hands over to the polish: auto (default, reach / "
                                     "10), tol (the swarm alone meets the tolerance, as in the paper) or a number")
-    p.add_argument("--goals", required=True, help="goals CSV: header with x, y and optionally z, id")
+    p.add_argument("--goals", required=True,
+                   help="goals CSV: header with x, y and optionally z, id, qw qx qy qz or roll pitch yaw")
     p.add_argument("--out", required=True, help="solutions CSV")
     p.add_argument("--path", action=argparse.BooleanOptionalAction, default=False,
                    help="also plan a certified collision-free path from the start configuration (success then "
