@@ -181,3 +181,24 @@ def test_cli_pose_goals_with_rpy_or_quaternion_are_the_same_goal(capsys):
     assert "needs --goal X Y Z" in capsys.readouterr().err
     assert main(["plan", "--goal", "1", "2", "3", "--quat", "2", "0", "0", "0"]) == 2
     assert "norm 1" in capsys.readouterr().err
+
+
+def test_goals_json_takes_positions_quaternions_rpy_and_4x4_poses(tmp_path):
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = rz(0.4) @ rx(0.2), [0.1, 0.2, 0.3]
+    items = [{"id": "p", "position": [1, 2, 3]}, {"position": [1, 2, 0], "quat": [0, 1, 0, 0]},
+             {"position": [1, 2, 3], "rpy": [0.2, 0, 0.4]}, {"pose": pose.tolist()}]
+    (tmp_path / "g.json").write_text(json.dumps(items))
+    goals = read_goals(tmp_path / "g.json")
+    assert [g.id for g in goals] == ["p", "1", "2", "3"]
+    assert goals[0] == BatchGoal("p", (1.0, 2.0, 3.0), None) and goals[1].position == (1.0, 2.0, 0.0)
+    np.testing.assert_allclose(quaternion_by_hand(*goals[1].orientation), rx(math.pi), atol=1e-12)
+    for g in goals[2:]:
+        np.testing.assert_allclose(quaternion_by_hand(*g.orientation), pose[:3, :3], atol=1e-12)
+    np.testing.assert_allclose(goals[3].position, pose[:3, 3])
+    (tmp_path / "bad.json").write_text(json.dumps([{"position": [1, 2, 3], "quat": [1, 0, 0, 0], "rpy": [0, 0, 0]}]))
+    with pytest.raises(aw.InvalidInputError, match="goal 0: a pose needs exactly one orientation"):
+        read_goals(tmp_path / "bad.json")
+    (tmp_path / "bad.json").write_text(json.dumps([{"pose": np.eye(3).tolist()}]))
+    with pytest.raises(aw.InvalidInputError, match="goal 0:"):
+        read_goals(tmp_path / "bad.json")

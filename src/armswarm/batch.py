@@ -26,6 +26,10 @@ describe it; the default is no path (``path=False``: goal configurations only, s
 faster), and those columns are empty. Floats are written with Python's ``repr``, so they read back
 exactly. :func:`solve_many` solves the same goals into arrays, without a file.
 
+A goals file ending in ``.json`` is a list of goals instead: ``{"position": [x, y, z]}``, optionally with
+``"quat": [w, x, y, z]`` or ``"rpy": [roll, pitch, yaw]``, or ``{"pose": [[...], [...], [...], [0, 0, 0, 1]]}``
+(a 4x4 homogeneous matrix), each with an optional ``"id"``.
+
 Streaming and resume: each row is written and flushed as soon as its goal is solved, so an
 interrupted run keeps every finished goal. ``resume=True`` reads the file first, drops a final
 line cut off mid-write (no trailing newline), and solves only the goals whose id is not there yet;
@@ -38,6 +42,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import os
 import time
 from collections.abc import Sequence
@@ -125,6 +130,8 @@ def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
     path = Path(path)
     if not path.is_file():
         raise GoalsFileNotFoundError(f"goals file not found: {path}")
+    if path.suffix.lower() == ".json":
+        return _read_json_goals(path)
     with path.open(newline="", encoding="utf-8-sig") as fh:
         rows = list(csv.reader(fh))
     if not rows:
@@ -156,6 +163,49 @@ def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
         goals.append(BatchGoal(goal_id, xyz, quat))
     if not goals:
         raise InvalidInputError(f"{path} has a header but no goal")
+    return goals
+
+
+_JSON_GOAL_KEYS = ("id", "position", "quat", "rpy", "pose")
+
+
+def _read_json_goals(path: Path) -> list[BatchGoal]:
+    """A goals JSON file: a list of objects, each ``{"position": [x, y, z]}`` (or [x, y]), optionally with
+    ``"quat": [w, x, y, z]`` or ``"rpy": [roll, pitch, yaw]``, or ``{"pose": 4x4 nested lists}``; and an
+    optional ``"id"`` (default: the index)."""
+    try:
+        items = json.loads(path.read_text(encoding="utf-8-sig"))
+    except json.JSONDecodeError as exc:
+        raise InvalidInputError(f"{path} is not valid JSON: {exc}") from None
+    if not isinstance(items, list) or not items:
+        raise InvalidInputError(f"{path} must hold a non-empty JSON list of goals")
+    goals: list[BatchGoal] = []
+    seen: set[str] = set()
+    for i, item in enumerate(items):
+        where = f"{path} goal {i}:"
+        if not isinstance(item, dict) or ("pose" in item) == ("position" in item):
+            raise InvalidInputError(f"{where} each goal is an object with either \"position\" or \"pose\"")
+        unknown = sorted(set(item) - set(_JSON_GOAL_KEYS))
+        if unknown:
+            raise InvalidInputError(f"{where} unknown keys {unknown}; allowed: {', '.join(_JSON_GOAL_KEYS)}")
+        goal_id = str(item.get("id", i))
+        if goal_id in seen:
+            raise InvalidInputError(f"{where} id {goal_id!r} already used; ids must be unique")
+        seen.add(goal_id)
+        try:
+            if "pose" in item:
+                if "quat" in item or "rpy" in item:
+                    raise InvalidInputError("a \"pose\" already has its orientation: drop \"quat\" / \"rpy\"")
+                goal = item["pose"]
+            elif "quat" in item or "rpy" in item:
+                goal = pose_matrix(item["position"], quat=item.get("quat"), rpy=item.get("rpy"))
+            else:
+                goal = item["position"]
+            parsed = Goal.parse(goal, reach=1.0)
+        except (InvalidInputError, TypeError, ValueError) as exc:
+            raise InvalidInputError(f"{where} {exc}") from None
+        orientation = None if parsed.rotation is None else matrix_quaternion(parsed.rotation)
+        goals.append(BatchGoal(goal_id, tuple(float(v) for v in parsed.position), orientation))
     return goals
 
 
