@@ -7,6 +7,8 @@ goal configuration); the batch CSV, the sweep CSV and the paper benchmark pick t
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -96,14 +98,43 @@ class Plan:
     path_info: PathResult | None = field(default=None, repr=False)
     swarm_best: list[np.ndarray] | None = field(default=None, repr=False)
 
-    def save_html(self, path: str | Path, *, swarm: bool = True) -> Path:
+    def save_html(self, path: str | Path, *, swarm: bool = True, camera: Any = None) -> Path:
         """Write one self-contained HTML animation of this plan (:func:`armswarm.viz.save_plan_html`).
 
-        ``swarm=True`` adds faint ghost arms of the swarm's best configuration per iteration.
+        ``swarm=True`` adds faint ghost arms of the swarm's best configuration per iteration;
+        ``camera``: ``"auto"`` (default: the arm, its motion and the goal, past the obstacles),
+        ``"scene"`` or a position and target (:func:`~armswarm.viz.save_plan_html`).
         """
         from .viz import save_plan_html
 
-        return save_plan_html(self, path, swarm=swarm)
+        return save_plan_html(self, path, swarm=swarm, camera=camera)
+
+    def show(self, path: str | Path | None = None, *, swarm: bool = True, camera: Any = None) -> Path | None:
+        """Show the animation: inline in Jupyter, else written to ``path`` (default: a file in the
+        temporary folder) and opened in the default web browser. Returns the file (None inline)."""
+        if _in_notebook():
+            from IPython.display import HTML, display
+
+            display(HTML(self._repr_html_()))
+            return None
+        import tempfile
+        import webbrowser
+
+        if path is None:
+            fd, name = tempfile.mkstemp(prefix="armswarm-plan-", suffix=".html")
+            os.close(fd)
+            path = name
+        written = self.save_html(path, swarm=swarm, camera=camera)
+        webbrowser.open(written.resolve().as_uri())
+        return written
+
+    def _repr_html_(self) -> str | None:
+        """Jupyter's rich display: the self-contained page in an iframe (None without a robot)."""
+        if self.robot is None:
+            return None
+        from .viz.plan_html import plan_iframe
+
+        return plan_iframe(self)
 
     def row(self) -> dict[str, Any]:
         """The plan as flat named columns: scalars only (``q0..q{nq-1}`` for ``q``, in the order of
@@ -179,6 +210,13 @@ class Plan:
             timed = f", {self.trajectory.duration:.2f} s at the joint limits" if self.trajectory is not None else ""
             lines.append(f"  path {info.method}: {info.message}{timed}")
         return "\n".join(lines)
+
+
+def _in_notebook() -> bool:
+    """True inside a Jupyter kernel (an IPython shell with a kernel), where HTML displays inline."""
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None and hasattr(ipython, "get_ipython") else None
+    return shell is not None and getattr(shell, "kernel", None) is not None
 
 
 def _finite_or_none(x: float) -> float | None:

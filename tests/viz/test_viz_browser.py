@@ -125,3 +125,33 @@ def test_screenshot_command_line(browser, paper_page, tmp_path):
     with pytest.raises(SystemExit):  # pages and PNGs come in pairs
         screenshot_main([str(paper_page)])
     assert screenshot_main([str(tmp_path / "missing.html"), str(png)]) == 2
+
+
+def test_screenshots_hide_meshcat_controls(browser, paper_page):
+    from armswarm.viz.browser import hide_controls
+
+    page, _ = open_page(browser, paper_page, size=(640, 400))
+    try:
+        visible = "() => [...document.querySelectorAll('.dg.main')].some(e => getComputedStyle(e).display !== 'none')"
+        assert page.evaluate(visible) is True  # the viewer has its "Open Controls" panel
+        assert "Open Controls" in page.evaluate("document.body.innerText")
+        hide_controls(page)
+        assert page.evaluate(visible) is False
+    finally:
+        page.context.close()
+
+
+def test_the_inline_notebook_page_runs_in_its_iframe(browser, paper_plans, tmp_path):
+    host = tmp_path / "notebook.html"
+    host.write_text(f"<!DOCTYPE html><html><body>{paper_plans[2]._repr_html_()}</body></html>", encoding="utf-8")
+    context = browser.new_context(viewport={"width": 800, "height": 560})
+    try:
+        page = context.new_page()
+        errors = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(host.resolve().as_uri(), wait_until="load")
+        (frame,) = [f for f in page.frames if f is not page.main_frame]
+        frame.wait_for_function("() => window.armswarm && window.armswarm.ready === true", timeout=30_000)
+        assert errors == [] and frame.evaluate("window.armswarm.commands") > 20
+    finally:
+        context.close()

@@ -114,3 +114,12 @@ def next_frames(page: Any, n: int = 2) -> None:
     """Wait until the browser has drawn ``n`` more animation frames."""
     page.evaluate("(n) => new Promise(done => { const step = k => k ? requestAnimationFrame(() => step(k - 1))"
                   " : done(); step(n); })", n)
+
+
+# meshcat's dat.GUI panel ("Open Controls"): useful in a live page, clutter in a picture.
+HIDE_CONTROLS_CSS = ".dg.ac, .dg.main { display: none !important; }"
+
+
+def hide_controls(page: Any) -> None:
+    """Hide meshcat's control panel (the "Open Controls" bar) in an open page, e.g. before a screenshot."""
+    page.add_style_tag(content=HIDE_CONTROLS_CSS)

@@ -11,11 +11,13 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import coal
 import numpy as np
 from meshcat.commands import SetProperty
 from meshcat.path import Path as MeshcatPath
 
 from ..errors import InvalidInputError
+from ..scene import Scene
 from .window import CAMERA_PATH, SetCamTarget
 
 DEFAULT_FOV_DEG = 40.0
@@ -26,6 +28,9 @@ PLANAR_TILT_DEG = 12.0
 # A 3-D scene: azimuth (from +x, counter-clockwise about z) and elevation of the camera, in degrees.
 SPATIAL_AZIMUTH_DEG = -60.0
 SPATIAL_ELEVATION_DEG = 30.0
+# When obstacles hide a goal from the default direction, these are tried in order (degrees).
+FALLBACK_AZIMUTHS_DEG = (-60.0, -30.0, -90.0, 0.0, -120.0, 30.0, -150.0, 60.0, 180.0, 90.0, 150.0, 120.0)
+FALLBACK_ELEVATIONS_DEG = (30.0, 55.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -53,6 +58,61 @@ def view_direction(planar: bool) -> np.ndarray:
         return np.array([0.0, -math.sin(tilt), math.cos(tilt)])
     az, el = math.radians(SPATIAL_AZIMUTH_DEG), math.radians(SPATIAL_ELEVATION_DEG)
     return np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+
+
+def spatial_direction(azimuth_deg: float, elevation_deg: float) -> np.ndarray:
+    """Unit vector towards a camera at this azimuth (from +x, counter-clockwise about z) and elevation."""
+    az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
+    return np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+
+
+def sight_blocked(scenes: Any, eye: Any, point: Any, radius: float) -> bool:
+    """True when an obstacle of ``scenes`` touches the line of sight from ``eye`` to ``point`` (a
+    capsule of ``radius`` along it, stopped ``2 * radius`` short of the point: a goal inside an
+    open shelf is seen through the opening, not blocked by the shelf it sits on)."""
+    eye, point = np.asarray(eye, dtype=float), np.asarray(point, dtype=float)
+    seg = point - eye
+    length = float(np.linalg.norm(seg)) - 2 * radius
+    if length <= 0:
+        return False
+    axis = seg / np.linalg.norm(seg)
+    center = eye + axis * length / 2
+    z = np.array([0.0, 0.0, 1.0])
+    # rotation taking z onto the sight line (a capsule's axis is its local z)
+    v, c = np.cross(z, axis), float(z @ axis)
+    if np.linalg.norm(v) < 1e-12:
+        rotation = np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    else:
+        k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+        rotation = np.eye(3) + k + k @ k / (1 + c)
+    capsule = coal.Capsule(float(radius), float(length))
+    where = coal.Transform3s(rotation, center)
+    request = coal.CollisionRequest()
+    for scene in scenes:
+        for obstacle in scene:
+            for shape, placement in obstacle.pieces():
+                result = coal.CollisionResult()
+                if coal.collide(capsule, where, shape, coal.Transform3s(placement.rotation, placement.translation),
+                                request, result):
+                    return True
+    return False
+
+
+def unobstructed_view(lo: Any, hi: Any, targets: Any, scenes: list[Scene], *, radius: float,
+                      fov_deg: float = DEFAULT_FOV_DEG) -> CameraView:
+    """A camera framing the box [lo, hi] (as :func:`frame_box`) from the default direction when no
+    obstacle hides ``targets`` (world points, e.g. the goal) from it, else from the first of the
+    fallback directions that sees them all; the default direction when none does."""
+    default = frame_box(lo, hi, fov_deg=fov_deg)
+    if not any(len(scene) for scene in scenes):
+        return default
+    points = [np.asarray(t, dtype=float).reshape(3) for t in targets]
+    for elevation in FALLBACK_ELEVATIONS_DEG:
+        for azimuth in FALLBACK_AZIMUTHS_DEG:
+            view = frame_box(lo, hi, direction=spatial_direction(azimuth, elevation), fov_deg=fov_deg)
+            if not any(sight_blocked(scenes, view.position, p, radius) for p in points):
+                return view
+    return default
 
 
 def frame_box(lo: Any, hi: Any, *, planar: bool = False, direction: Any = None, fov_deg: float = DEFAULT_FOV_DEG,

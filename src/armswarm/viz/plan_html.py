@@ -9,6 +9,7 @@ configuration per iteration, which ``plan()`` records).
 
 from __future__ import annotations
 
+import html as html_lib
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..robot import Robot
+from .camera import CameraView, frame_box
 from .recorder import Recorder
 
 # Without a trajectory, the straight joint-space line from start to goal lasts this long (s).
@@ -87,8 +89,10 @@ def plan_caption(plan: Any) -> tuple[str, list[str]]:
     return title, lines
 
 
-def plan_recorder(plan: Any, *, swarm: bool = True, swarm_configs: Any = None, title: str | None = None) -> Recorder:
-    """A :class:`Recorder` holding ``plan``'s scene, animation and caption (before writing)."""
+def plan_recorder(plan: Any, *, swarm: bool = True, swarm_configs: Any = None, title: str | None = None,
+                  camera: Any = None) -> Recorder:
+    """A :class:`Recorder` holding ``plan``'s scene, animation and caption (before writing); ``camera``
+    as in :func:`save_plan_html`."""
     robot = getattr(plan, "robot", None)
     if not isinstance(robot, Robot):
         raise InvalidInputError("the plan has no robot attached (plan.robot is None); plans made by "
@@ -106,11 +110,32 @@ def plan_recorder(plan: Any, *, swarm: bool = True, swarm_configs: Any = None, t
             rec.add_ghosts(np.asarray([np.asarray(c, dtype=float).reshape(-1) for c in configs]))
     rec.add_trajectory(t, Q)
     rec.set_caption(title or head, lines)
+    set_plan_camera(rec, camera)
     return rec
 
 
+def set_plan_camera(rec: Recorder, camera: Any) -> None:
+    """Apply a ``camera`` choice of :func:`save_plan_html` to ``rec``."""
+    if camera is None or (isinstance(camera, str) and camera == "auto"):
+        return  # the recorder's default: the arm, its motion and the goal, seen past the obstacles
+    if isinstance(camera, str) and camera == "scene":
+        lo, hi = rec.bounds()
+        rec.set_camera(view=frame_box(lo, hi, planar=rec.planar))
+    elif isinstance(camera, CameraView):
+        rec.set_camera(view=camera)
+    elif isinstance(camera, dict) and set(camera) <= {"position", "target", "fov_deg"} and {"position", "target"} <= set(camera):
+        rec.set_camera(camera["position"], camera["target"], fov_deg=float(camera.get("fov_deg", 40.0)))
+    elif not isinstance(camera, str) and np.shape(camera) == (2, 3):
+        rec.set_camera(camera[0], camera[1])
+    else:
+        raise InvalidInputError(
+            "camera must be 'auto' (the arm, its motion and the goal, unobstructed), 'scene' (everything drawn), "
+            "a CameraView, (position, target) or {'position': ..., 'target': ...[, 'fov_deg': ...]} in the "
+            f"world frame, got {camera!r}")
+
+
 def save_plan_html(plan: Any, path: str | Path, *, swarm: bool = True, swarm_configs: Any = None,
-                   title: str | None = None) -> Path:
+                   title: str | None = None, camera: Any = None) -> Path:
     """Write ``plan`` as one self-contained HTML page and return its path.
 
     Args:
@@ -121,5 +146,19 @@ def save_plan_html(plan: Any, path: str | Path, *, swarm: bool = True, swarm_con
         swarm_configs: those configurations ((K, nq) or a list of (nq,)); default ``plan.swarm_best``.
             Without either, no ghosts are drawn.
         title: the caption's title; default method, robot and scene.
+        camera: where the page's camera starts (it can be orbited): ``None`` / ``"auto"`` frames the
+            arm along its motion and the goal (with obstacles near them; planar arms from above),
+            from the first direction in which no obstacle hides the goal; ``"scene"`` frames
+            everything drawn; or a :class:`~armswarm.viz.camera.CameraView`, ``(position, target)``
+            or ``{"position": ..., "target": ..., "fov_deg": ...}`` in the world frame (robot units).
     """
-    return plan_recorder(plan, swarm=swarm, swarm_configs=swarm_configs, title=title).write_html(path)
+    return plan_recorder(plan, swarm=swarm, swarm_configs=swarm_configs, title=title,
+                         camera=camera).write_html(path)
+
+
+def plan_iframe(plan: Any, *, swarm: bool = True, camera: Any = None, height_px: int = 480) -> str:
+    """``plan``'s page inline, for Jupyter: an ``<iframe srcdoc=...>`` holding the whole page, HTML-escaped
+    (the page stays self-contained and offline; its scripts run in the frame, not the notebook)."""
+    page = plan_recorder(plan, swarm=swarm, camera=camera).html()
+    return (f'<div><iframe srcdoc="{html_lib.escape(page, quote=True)}" style="width: 100%; '
+            f'height: {int(height_px)}px; border: 0" sandbox="allow-scripts"></iframe></div>')

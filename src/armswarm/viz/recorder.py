@@ -28,9 +28,9 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..robot import Robot, as_robot
-from ..scene import Box, ObstacleLike, Prism, as_scene
+from ..scene import Box, ObstacleLike, Prism, Scene, as_scene
 from .arm import LINK_COLOR, ArmDrawing
-from .camera import CameraView, camera_commands, frame_box
+from .camera import CameraView, camera_commands, frame_box, unobstructed_view
 from .html import caption_html
 from .shapes import (
     as_trimesh_geometry,
@@ -57,6 +57,10 @@ BACKGROUND = ((0.97, 0.975, 0.985), (0.80, 0.83, 0.88))  # top, bottom (r, g, b 
 PRISM_DISPLAY_PAD = 0.04
 WORKSPACE_SAMPLES = 1024
 VIEWS = ("auto", "planar", "3d")
+# The default camera frames the arms and goals, and other things within this fraction of their size.
+VIEW_PAD_PER_SIZE = 0.25
+# A robot's legend swatch shows at most this many of its colours (by drawn surface area).
+SWATCH_COLORS = 3
 
 
 @dataclass
@@ -66,6 +70,30 @@ class _RobotLayer:
     q: np.ndarray
     planar: bool
     workspace: tuple[np.ndarray, np.ndarray]
+
+
+def legend_swatch(drawing: ArmDrawing) -> str:
+    """The CSS background of a robot's legend swatch: the colours it is drawn in (a URDF's materials),
+    the largest by surface area first, as hard-edged stripes; one colour is a plain ``#rrggbb``."""
+    if drawing.source != "visual":  # collision shapes: the link colour (joints and tip are marked apart)
+        return css_color(drawing.color)
+    area: dict[int, float] = {}
+    for part in drawing.parts:
+        vertices, faces = (np.asarray(a) for a in part.mesh)
+        if len(faces):
+            tri = vertices[faces]
+            a = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+        else:
+            a = 0.0
+        area[part.color] = area.get(part.color, 0.0) + float(a)
+    colors = [c for c, _ in sorted(area.items(), key=lambda kv: -kv[1])][:SWATCH_COLORS] or [drawing.color]
+    if len(colors) == 1:
+        return css_color(colors[0])
+    stops = []
+    for k, c in enumerate(colors):
+        a, b = 100 * k / len(colors), 100 * (k + 1) / len(colors)
+        stops.append(f"{css_color(c)} {a:.0f}% {b:.0f}%")
+    return f"linear-gradient(90deg, {', '.join(stops)})"
 
 
 def _box_of(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -101,6 +129,10 @@ class Recorder:
         self.view = view
         self._robots: dict[str, _RobotLayer] = {}
         self._boxes: list[tuple[np.ndarray, np.ndarray]] = []
+        # what the default camera is about: the arms, where they move, the goals (not the whole cell)
+        self._focus: list[tuple[np.ndarray, np.ndarray]] = []
+        self._goals: list[np.ndarray] = []
+        self._scenes: list[Scene] = []
         self._names: set[str] = set()
         self._legend: dict[str, str] = {}
         self._lines: list[str] = []
@@ -139,6 +171,24 @@ class Recorder:
         if not self._boxes:
             return np.full(3, -1.0), np.full(3, 1.0)
         return np.min([b[0] for b in self._boxes], axis=0), np.max([b[1] for b in self._boxes], axis=0)
+
+    def view_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The box the default camera frames (world frame): the arms, their trajectories and the goals,
+        plus the parts of other things (obstacles, ...) within ``VIEW_PAD_PER_SIZE`` of that box's size
+        around it; everything (:meth:`bounds`) when nothing of the kind was drawn. A small arm in a
+        large cell fills the view, and a table reaching far off is cut at the edge."""
+        if not self._focus:
+            return self.bounds()
+        lo = np.min([b[0] for b in self._focus], axis=0)
+        hi = np.max([b[1] for b in self._focus], axis=0)
+        pad = VIEW_PAD_PER_SIZE * max(float(np.max(hi - lo)), 1e-9)
+        near_lo, near_hi = lo - pad, hi + pad
+        out_lo, out_hi = lo.copy(), hi.copy()
+        for b_lo, b_hi in self._boxes:
+            c_lo, c_hi = np.maximum(b_lo, near_lo), np.minimum(b_hi, near_hi)
+            if np.all(c_lo <= c_hi):
+                out_lo, out_hi = np.minimum(out_lo, c_lo), np.maximum(out_hi, c_hi)
+        return out_lo, out_hi
 
     def include(self, lo: Any, hi: Any) -> None:
         """Add the box [lo, hi] (world frame) to what the camera frames (e.g. things drawn through ``vis``)."""
@@ -180,7 +230,8 @@ class Recorder:
         workspace = (np.minimum(lo, arm_lo), np.maximum(hi, arm_hi))
         self._robots[name] = _RobotLayer(robot, drawing, q, planar, workspace)
         self._boxes.append((arm_lo, arm_hi))
-        self._legend.setdefault(label or name, css_color(color))
+        self._focus.append((arm_lo, arm_hi))
+        self._legend.setdefault(label or name, legend_swatch(drawing))
         return drawing
 
     def add_obstacles(self, obstacles: ObstacleLike, *, name: str = "obstacles", color: Any = OBSTACLE_COLOR,
@@ -194,6 +245,7 @@ class Recorder:
         """
         scene = as_scene(obstacles)
         name = self._claim(name)
+        self._scenes.append(scene)
         group = self.root[name]
         material = phong(color, opacity)
         edge = color_int(np.asarray([(color_int(color) >> s & 255) / 255 * 0.55 for s in (16, 8, 0)]))
@@ -263,6 +315,8 @@ class Recorder:
         node.set_object(mg.Sphere(r), phong(color, 0.8))
         node.set_transform(_translation(p))
         self._boxes.append((p - r, p + r))
+        self._focus.append((p - r, p + r))
+        self._goals.append(p)
         if rotation is not None:
             R = np.asarray(rotation, dtype=float)
             if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6):
@@ -386,8 +440,9 @@ class Recorder:
             tips = layer.robot.fk(Qr)
             if np.ptp(tips, axis=0).max() > 0:
                 self.add_trace(tips, name=f"{name}_trace" if len(self._robots) > 1 else "trace")
-        for q in Qr[:: max(1, len(Qr) // 16)]:
+        for q in [*Qr[:: max(1, len(Qr) // 16)], Qr[-1]]:
             self._boxes.append(layer.drawing.bounds(q))
+            self._focus.append(self._boxes[-1])
         return end
 
     # ------------------------------------------------------------------ page
@@ -419,8 +474,11 @@ class Recorder:
         """The camera the page opens with: the one set, else one that frames :meth:`bounds`."""
         if self._camera is not None:
             return self._camera
-        lo, hi = self.bounds()
-        return frame_box(lo, hi, planar=self.planar)
+        lo, hi = self.view_bounds()
+        if self.planar:
+            return frame_box(lo, hi, planar=True)
+        targets = self._goals or [(lo + hi) / 2]
+        return unobstructed_view(lo, hi, targets, self._scenes, radius=0.01 * self._scale())
 
     def _finish(self) -> None:
         """Camera, background, grid and axes: commands that depend on the whole scene (idempotent)."""

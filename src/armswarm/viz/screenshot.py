@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ArmswarmError, InvalidInputError
-from .browser import chromium, next_frames, open_page
+from .browser import chromium, hide_controls, next_frames, open_page
 
 
 def _shoot(browser: Any, html_path: Path, png_path: Path, time: float | None, size: tuple[int, int]) -> Path:
@@ -30,6 +30,7 @@ def _shoot(browser: Any, html_path: Path, png_path: Path, time: float | None, si
         duration = float(page.evaluate("window.armswarm.duration"))
         t = duration if time is None else float(time)
         page.evaluate("(t) => window.armswarm.seek(t)", t)
+        hide_controls(page)
         next_frames(page, 3)
         png_path.parent.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(png_path))
