@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench html clean
+.PHONY: demo test lint bench html docs-images clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,7 +25,11 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m armswarm.bench.run_all
 
+# pages and screenshots in out/ (tracked docs/*.png change only with `make docs-images`)
 html: $(STAMP)
+	$(BIN)/python examples/paper_scenes_html.py --out out/paper-html --screenshots out/paper-html
+
+docs-images: $(STAMP)
 	$(BIN)/python examples/paper_scenes_html.py --out out/paper-html --screenshots docs
 
 clean:

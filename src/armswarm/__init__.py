@@ -17,6 +17,7 @@ __version__ = "0.1.0"
 __all__ = [
     "ArmswarmError", "InvalidInputError", "RobotModelError", "SceneError", "UnknownChoiceError",
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
-    "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "PlanSettings", "Problem", "build_problem",
+    "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "PlanSettings", "Problem",
+    "build_problem",
     "Box", "Capsule", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]

@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from . import checks
-from .errors import InvalidInputError
+from .errors import InvalidInputError, OutputExistsError
 from .executor import Executor, Shared, task_seed
 from .goal import Goal, matrix_quaternion, pose_matrix, quaternion_matrix, rpy_matrix
 from .planner import plan
@@ -413,8 +413,7 @@ def run_batch(
     columns = solution_columns(robot.joint_names, pose=any(g.orientation is not None for g in goals))
     existing = out.is_file() and out.stat().st_size > 0
     if existing and not (resume or overwrite):
-        raise InvalidInputError(f"{out} already exists; resume it (resume=True, --resume) or replace it "
-                                "(overwrite=True, --overwrite)")
+        raise OutputExistsError(out, f"{out} already exists; resume it (resume=True) or replace it (overwrite=True)")
     done = completed_goals(out, columns) if existing and resume else {}
     wanted = set(ids)
     done = {k: v for k, v in done.items() if k in wanted}

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from numbers import Integral, Real
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -86,3 +87,15 @@ def is_number_text(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def html_path(path: Any, what: str = "the page") -> Path:
+    """``path`` as the name of an HTML file: ``.html`` appended when it has no suffix, ``.html`` / ``.htm``
+    kept; any other suffix (``plan.png``) is an InvalidInputError, so a page never lands in a file
+    named like something else."""
+    out = Path(path)
+    if out.suffix == "":
+        return out.with_name(out.name + ".html")
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise InvalidInputError(f"{what} is an HTML file: {out} ends in {out.suffix!r}; use a name ending in .html")
+    return out

@@ -44,6 +44,15 @@ class RobotFileNotFoundError(RobotModelError, FileNotFoundError):
     """A robot or scene file that does not exist."""
 
 
+class OutputExistsError(InvalidInputError, FileExistsError):
+    """An output file that exists already and would be lost; ``path`` is the file. The message names
+    the Python keywords; the command line says its own options instead."""
+
+    def __init__(self, path: object, message: str):
+        self.path = path
+        super().__init__(message)
+
+
 class SceneError(InvalidInputError):
     """An obstacle or scene description that cannot be used."""
 

@@ -42,7 +42,6 @@ import os
 import pickle
 import reprlib
 import signal
-import sys
 import threading
 import uuid
 from collections import OrderedDict, deque
@@ -55,6 +54,7 @@ import numpy as np
 
 from . import checks
 from .errors import ArmswarmError, InvalidInputError
+from .progress import check_progress, progress_bar
 
 __all__ = ["BACKENDS", "Executor", "ExecutorError", "SchedulerUnreachableError", "Shared", "default_workers",
            "task_seed"]
@@ -256,7 +256,8 @@ class Executor:
         scheduler: None (local processes), ``"local"`` (start a ``distributed.LocalCluster``) or the
             address of a Dask scheduler, ``"tcp://host:8786"``.
         progress: show a progress bar on stderr (tasks done / total, rate, ETA); None: only when
-            stderr is a terminal.
+            stderr is a terminal; ``"lines"``: a plain line every few seconds (for logs and pipes,
+            :mod:`armswarm.progress`).
         retries: extra attempts for a task whose worker died (local processes) or that raised
             something other than an ArmswarmError (Dask).
         connect_timeout_s: seconds to wait for the Dask scheduler, and for its first worker.
@@ -291,7 +292,7 @@ class Executor:
         self.chunk_size = checks.count(chunk_size, "chunk_size")
         self.scheduler = scheduler
         self.workers = workers if workers is not None else (default_workers() if scheduler in (None, "local") else None)
-        self.progress = sys.stderr.isatty() if progress is None else bool(progress)
+        self.progress = check_progress(progress)
         self.retries = int(retries)
         self.connect_timeout_s = float(connect_timeout_s)
         self._pool: ProcessPoolExecutor | None = None
@@ -424,13 +425,10 @@ class Executor:
             yield tasks[i], result
 
     def _run(self, fn: Callable[[Any], Any], tasks: Sequence[Any], desc: str, unit: str) -> Iterator[tuple[int, Any]]:
-        from tqdm import tqdm
-
         self.start()
         runner = {"in-process": self._run_here, "processes": self._run_processes, "dask": self._run_dask}[self.backend]
         size = 1 if self.backend == "in-process" else self.chunk_size
-        with tqdm(total=len(tasks), desc=desc, unit=unit, disable=not self.progress, file=sys.stderr,
-                  leave=False, dynamic_ncols=True) as bar:
+        with progress_bar(len(tasks), desc, unit, self.progress) as bar:
             if size == 1:
                 for i, result in runner(fn, tasks):
                     bar.update(1)

@@ -157,7 +157,8 @@ class Robot:
                 "(e.g. pin.buildGeomFromUrdf(model, urdf_path, pin.COLLISION)), "
                 f"got {type(collision_model).__name__}")
         if visual_model is not None and not isinstance(visual_model, pin.GeometryModel):
-            raise InvalidInputError(f"visual_model must be a pin.GeometryModel or None, got {type(visual_model).__name__}")
+            raise InvalidInputError(
+                f"visual_model must be a pin.GeometryModel or None, got {type(visual_model).__name__}")
         # private copies: the caller may go on changing theirs
         model, collision_model = pin.Model(model), collision_model.copy()
         visual_model = None if visual_model is None else visual_model.copy()
@@ -322,7 +323,8 @@ class Robot:
         out = object.__new__(Robot)
         out.name, out.urdf_text, out.source = self.name, self.urdf_text, self.source
         out.urdf_path, out.package_dirs = self.urdf_path, self.package_dirs
-        out.visual_model, out._pinocchio_models, out.srdf_path = self.visual_model, self._pinocchio_models, self.srdf_path
+        out.visual_model, out._pinocchio_models = self.visual_model, self._pinocchio_models
+        out.srdf_path = self.srdf_path
         out._init_args = {**self._init_args, "convex_hulls": True}
         out._bind(self.model, hulls, self.tip, self_pairs=self.self_pair_indices)
         out.named_states = self.named_states

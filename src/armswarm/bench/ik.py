@@ -34,6 +34,7 @@ import numpy as np
 from ..clutter import FAMILIES, PANDA_REACH, clutter_scene
 from ..library import load_robot
 from ..planner import plan
+from ..progress import progress_bar
 from ..scene import Box, Scene
 from ..tables import markdown_table
 from .clutter_targets import load_or_sample
@@ -84,10 +85,8 @@ def variant_seeds(seed: int, family: str, variants: int) -> list[int | None]:
 def run(robot_name: str = "panda", families: Sequence[str] = FAMILIES, n_targets: int = 50,
         mode: str = "position", tol: float = 1e-3, rot_tol: float = 0.01, systems: Sequence[str] = SYSTEMS,
         seed: int = 0, *, variants: int = 5, cache_dir: str | Path = "out/clutter/targets",
-        armswarm_options: dict | None = None, progress: bool = True) -> list[dict]:
+        armswarm_options: dict | None = None, progress: bool | str = True) -> list[dict]:
     """One row per (system, target). See the module docstring."""
-    from tqdm import tqdm
-
     if mode not in ("position", "pose"):
         raise ValueError(f"mode is 'position' or 'pose', not {mode!r}")
     robot = load_robot(robot_name)
@@ -99,8 +98,7 @@ def run(robot_name: str = "panda", families: Sequence[str] = FAMILIES, n_targets
             continue
         solvers.append(system)
     rows: list[dict] = []
-    bar = tqdm(total=len(families) * n_targets * len(solvers), disable=not progress, desc=f"clutter {mode}",
-               unit="solve", leave=False)
+    bar = progress_bar(len(families) * n_targets * len(solvers), f"clutter {mode}", "solve", progress)
     for family in families:
         seeds = variant_seeds(seed, family, variants)
         counts = [n_targets // len(seeds) + (k < n_targets % len(seeds)) for k in range(len(seeds))]

@@ -35,6 +35,7 @@ from ..objective import GoalObjective
 from ..optim import METHODS
 from ..planner import plan
 from ..problem import build_problem
+from ..progress import progress_bar
 from ..refine import polish
 from ..robot import Robot
 from ..scenarios import PAPER_GOAL, paper_scene
@@ -244,10 +245,8 @@ def speed_markdown(rows: Sequence[RunRow]) -> str:
     ] for m, v in summary.items()), left=2)
 
 
-def _progress(total: int, enabled: bool, desc: str):
-    from tqdm import tqdm
-
-    return tqdm(total=total, disable=not enabled, desc=desc, unit="run", leave=False)
+def _progress(total: int, enabled: bool | str, desc: str):
+    return progress_bar(total, desc, "run", enabled)
 
 
 def aggregate(rows: Sequence[RunRow]) -> dict[int, dict[str, dict[str, float]]]:

@@ -72,7 +72,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                                   "free on the exact geometry with the tip in each clutter family's target region; "
                                   "armswarm and its peers solve every target, interleaved; every claimed success is "
                                   "re-checked by an independent exact-geometry model.")
-    bi.add_argument("--robot", default="panda", help="named robot (see `armswarm robots`) or a URDF path")
+    bi.add_argument("--robot", default="panda", help="named robot (see: armswarm robots) or a URDF path")
     bi.add_argument("--families", nargs="+", default=list(FAMILIES), choices=FAMILIES)
     bi.add_argument("--mode", default="position", choices=("position", "pose"))
     bi.add_argument("--targets", type=positive_int, default=50, help="targets per family")

@@ -19,6 +19,7 @@ from ..scenarios import scene_names
 from ..settings import PENALTIES, PREFERENCES, STRATEGIES, PlanSettings
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader closed the pipe
 
 
 def positive_int(text: str) -> int:
@@ -101,12 +102,19 @@ def add_executor_args(p: argparse.ArgumentParser) -> None:
 
 def add_output_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress (default: a bar in a terminal, else a line every 10 s on stderr)")
     p.add_argument("--progress", action="store_true", help="progress bar even when stderr is not a terminal")
 
 
-def show_progress(args: argparse.Namespace) -> bool:
-    return (not args.quiet and sys.stderr.isatty()) or args.progress
+def show_progress(args: argparse.Namespace) -> bool | str:
+    """A bar in a terminal (or with ``--progress``), periodic lines when stderr is piped, nothing with
+    ``--quiet``."""
+    if args.progress:
+        return True
+    if args.quiet:
+        return False
+    return True if sys.stderr.isatty() else "lines"
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:

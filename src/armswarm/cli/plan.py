@@ -5,13 +5,24 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..checks import html_path
 from ..planner import plan
 from ..scenarios import load_scene
-from .common import (EXIT_FAILED, EXIT_OK, add_orientation_args, add_problem_args, goal_from_args,
-                     robot_from_args, settings_from_args, start_from_args)
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_orientation_args,
+    add_problem_args,
+    goal_from_args,
+    robot_from_args,
+    settings_from_args,
+    start_from_args,
+)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.html:
+        args.html = html_path(args.html, "--html")  # before the work, not after it
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
     result = plan(robot, goal_from_args(args), scene, start=start_from_args(args.start), seed=args.seed,

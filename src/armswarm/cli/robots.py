@@ -6,6 +6,7 @@ import argparse
 import json
 
 from ..library import load_robot, robot_catalogue
+from ..wording import plural
 from .common import EXIT_OK
 
 
@@ -21,7 +22,8 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_OK
     for row in rows:
         if row["available"]:
-            extra = (f"; {len(row['dropped_self_pairs'])} self-collision pairs dropped (in contact at neutral, no SRDF)"
+            extra = (f"; {plural(len(row['dropped_self_pairs']), 'self-collision pair')} dropped (in contact at "
+                     "neutral, no SRDF)"
                      if row["dropped_self_pairs"] else "")
             print(f"{row['name']:11s} nq={row['nq']} tip={row['tip']} reach={row['reach']:.3g}  {row['note']}{extra}")
         else:

@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, OutputExistsError
 from ..scenarios import load_scene
 from .common import (
     EXIT_FAILED,
@@ -116,6 +116,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         with executor_from_args(args) as ex:
             result = run_batch(robot, goals, args.out, scene=scene, seed=args.seed, settings=settings,
                                resume=args.resume, overwrite=args.overwrite, executor=ex)
+    except OutputExistsError as exc:
+        raise InvalidInputError(f"{exc.path} already exists; add --resume to solve only the goals not in it yet, or "
+                                "--overwrite to replace it") from None
     except KeyboardInterrupt:
         print(f"\narmswarm: interrupted; the goals finished so far are in {args.out}: run the same command with "
               "--resume to solve the rest", file=sys.stderr)

@@ -302,6 +302,12 @@ class OptimizeResult:
     params: Any
     n_restarts: int = 0
 
+    def __repr__(self) -> str:
+        """A short summary: the best point and cost, the outcome and the effort (no population, no history)."""
+        x = np.array2string(np.asarray(self.x), precision=4, threshold=12, edgeitems=3)
+        return (f"OptimizeResult(method={self.method!r}, success={self.success}, fun={self.fun:.6g}, x={x}, "
+                f"n_iter={self.n_iter}, n_evals={self.n_evals}, time_s={self.time_s:.3g}, message={self.message!r})")
+
 
 class Engine(Protocol):
     """What :class:`~armswarm.optim.Solver` asks of a method's engine (DE, PSO, qPSO).

@@ -41,6 +41,7 @@ import numpy as np
 
 from .. import checks
 from ..errors import InvalidInputError
+from ..wording import plural
 from .base import (
     BoxBounds,
     Engine,
@@ -372,8 +373,8 @@ class Solver:
                 return False, f"Stopped by the callback at iteration {t} (best cost {fb:.6g})."
             if t >= max_iter:
                 if target is None:
-                    return True, f"Ran all {max_iter} iterations (best cost {fb:.6g})."
-                return False, (f"Did not reach the target {target:.6g} in {max_iter} iterations "
+                    return True, f"Ran all {plural(max_iter, 'iteration')} (best cost {fb:.6g})."
+                return False, (f"Did not reach the target {target:.6g} in {plural(max_iter, 'iteration')} "
                                f"(best cost {fb:.6g}).")
             step()
 

@@ -64,8 +64,9 @@ def chromium(executable: str | os.PathLike | None = None) -> Iterator[Any]:
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        raise BrowserNotFoundError("the playwright Python package is needed to render pages "
-                                   "(pip install playwright; no browser download is needed)") from None
+        raise BrowserNotFoundError("the playwright Python package is needed to render pages: pip install "
+                                   "'armswarm[viz]' (playwright; it uses the system Chromium, no browser download "
+                                   "is needed)") from None
     path = find_chromium(executable)
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=path, args=list(CHROMIUM_ARGS), headless=True)

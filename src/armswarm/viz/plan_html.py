@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..robot import Robot
+from ..wording import plural
 from .camera import CameraView, frame_box
 from .recorder import Recorder
 
@@ -83,7 +84,7 @@ def plan_caption(plan: Any) -> tuple[str, list[str]]:
         rotation = f" · rotation error {_fmt(float(getattr(plan, 'rotation_error', float('nan'))))} rad"
     lines = [
         f"{verdict} · goal ({goal}) · error {_fmt(plan.error)}{rotation} · clearance {_fmt(plan.clearance)}",
-        f"{plan.iterations} iterations · {plan.time_s * 1e3:.1f} ms · seed {getattr(plan, 'seed', None)}"
+        f"{plural(plan.iterations, 'iteration')} · {plan.time_s * 1e3:.1f} ms · seed {getattr(plan, 'seed', None)}"
         f" · motion: {trajectory_source(plan)}",
     ]
     return title, lines
@@ -123,7 +124,7 @@ def set_plan_camera(rec: Recorder, camera: Any) -> None:
         rec.set_camera(view=frame_box(lo, hi, planar=rec.planar))
     elif isinstance(camera, CameraView):
         rec.set_camera(view=camera)
-    elif isinstance(camera, dict) and set(camera) <= {"position", "target", "fov_deg"} and {"position", "target"} <= set(camera):
+    elif isinstance(camera, dict) and {"position", "target"} <= set(camera) <= {"position", "target", "fov_deg"}:
         rec.set_camera(camera["position"], camera["target"], fov_deg=float(camera.get("fov_deg", 40.0)))
     elif not isinstance(camera, str) and np.shape(camera) == (2, 3):
         rec.set_camera(camera[0], camera[1])

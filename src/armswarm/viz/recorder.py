@@ -26,6 +26,7 @@ from typing import Any
 import meshcat.geometry as mg
 import numpy as np
 
+from .. import checks
 from ..errors import InvalidInputError
 from ..robot import Robot, as_robot
 from ..scene import Box, ObstacleLike, Prism, Scene, as_scene
@@ -523,8 +524,9 @@ class Recorder:
         return self.window.html(title=self.title, caption=self.caption())
 
     def write_html(self, path: str | Path) -> Path:
-        """Write :meth:`html` to ``path`` (parent folders are created); returns the path."""
-        path = Path(path)
+        """Write :meth:`html` to ``path`` (parent folders are created; ``.html`` is appended to a name without a
+        suffix, another suffix is refused: :func:`armswarm.checks.html_path`); returns the path written."""
+        path = checks.html_path(path)
         if path.exists() and path.is_dir():
             raise InvalidInputError(f"{path} is a folder; give a file name such as {path / 'scene.html'}")
         path.parent.mkdir(parents=True, exist_ok=True)
