@@ -108,3 +108,20 @@ def test_the_robot_swatch_shows_its_urdf_colours_largest_first(tiny, planar5):
     collision = Recorder()
     collision.add_robot(planar5, label="robot")  # drawn from collision shapes: the link colour
     assert _swatch(collision) == f"#{LINK_COLOR:06x}"
+
+
+def test_a_robot_from_pinocchio_models_is_drawn_from_its_visual_model(tiny_urdf, tmp_path):
+    import pinocchio as pin
+
+    path = tmp_path / "tiny.urdf"
+    path.write_text(tiny_urdf)
+    model, collision, visual = pin.buildModelsFromUrdf(str(path))
+    robot = aw.Robot.from_pinocchio((model, collision, visual), tip="tip")
+    rec = Recorder()
+    drawing = rec.add_robot(robot, label="robot")
+    assert drawing.source == "visual" and "#cc1a1a" in html.unescape(_swatch(rec))
+    bare = aw.Robot.from_pinocchio((model, collision), tip="tip")  # no visual model: its collision shapes
+    rec = Recorder()
+    assert rec.add_robot(bare, label="robot").source == "collision"
+    plan = aw.plan(bare, bare.fk(bare.clip(np.full(3, 0.4))), seed=0)
+    assert plan.save_html(tmp_path / "bare.html").stat().st_size > 100_000
