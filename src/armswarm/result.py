@@ -109,9 +109,18 @@ class Plan:
 
         return save_plan_html(self, path, swarm=swarm, camera=camera)
 
-    def show(self, path: str | Path | None = None, *, swarm: bool = True, camera: Any = None) -> Path | None:
+    def show(self, path: str | Path | None = None, *, swarm: bool = True, camera: Any = None,
+             meshcat: Any = None) -> Any:
         """Show the animation: inline in Jupyter, else written to ``path`` (default: a file in the
-        temporary folder) and opened in the default web browser. Returns the file (None inline)."""
+        temporary folder) and opened in the default web browser. Returns the file (None inline).
+
+        ``meshcat``: draw in a live meshcat server instead (``True``: start one; a zmq URL; or a
+        ``meshcat.Visualizer``) and return its ``Visualizer`` (:mod:`armswarm.viz.live`).
+        """
+        if meshcat is not None:
+            from .viz.live import show_live
+
+            return show_live(self, meshcat, swarm=swarm, camera=camera)
         if _in_notebook():
             from IPython.display import HTML, display
 
