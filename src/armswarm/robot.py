@@ -49,11 +49,13 @@ def _parse_urdf_xml(text: str, source: str) -> ET.Element:
 class Robot:
     """A serial arm: Pinocchio model, coal collision geometry, joint limits and batched queries.
 
-    Build one with :meth:`from_urdf`, :meth:`from_urdf_string`, :meth:`planar` or
-    :func:`armswarm.load_robot`.
+    Build one with :meth:`from_urdf`, :meth:`from_urdf_string`, :meth:`planar`,
+    :func:`armswarm.load_robot`, or from Pinocchio models with :meth:`from_pinocchio`
+    (``Robot(robot_wrapper)`` is the same).
 
     Attributes:
-        name: the URDF's robot name.
+        name: the URDF's robot name (a Pinocchio model's ``name``).
+        urdf_text: the URDF (None for a robot made by :meth:`from_pinocchio`).
         model: the ``pin.Model`` (after locking any ``locked_joints``).
         collision_model: the robot's own ``pin.GeometryModel`` (no obstacles).
         tip: name of the tip frame; ``tip_frame_id`` its Pinocchio frame id.

@@ -54,8 +54,9 @@ def test_caption_names_method_and_numbers(paper_plans):
     title, lines = plan_caption(paper_plans[2])
     assert "PSO-C" in title and "planar5" in title and "paper-2" in title
     text = " ".join(lines)
-    for word in ("error", "clearance", "iterations", "ms", "success"):
+    for word in ("error", "clearance", "iteration", "ms", "success"):
         assert word in text
+    assert f"{paper_plans[2].iterations} iteration{'' if paper_plans[2].iterations == 1 else 's'} ·" in text
 
 
 def test_save_plan_html_layers(paper_plans, tmp_path):
