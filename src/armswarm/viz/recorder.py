@@ -526,8 +526,10 @@ class Recorder:
     def write_html(self, path: str | Path) -> Path:
         """Write :meth:`html` to ``path`` (parent folders are created; ``.html`` is appended to a name without a
         suffix, another suffix is refused: :func:`armswarm.checks.html_path`); returns the path written."""
+        if Path(path).is_dir():
+            raise InvalidInputError(f"{path} is a folder; give a file name such as {Path(path) / 'scene.html'}")
         path = checks.html_path(path)
-        if path.exists() and path.is_dir():
+        if path.is_dir():
             raise InvalidInputError(f"{path} is a folder; give a file name such as {path / 'scene.html'}")
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(self.html(), encoding="utf-8")
