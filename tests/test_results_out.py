@@ -202,3 +202,17 @@ def test_goals_json_takes_positions_quaternions_rpy_and_4x4_poses(tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps([{"pose": np.eye(3).tolist()}]))
     with pytest.raises(aw.InvalidInputError, match="goal 0:"):
         read_goals(tmp_path / "bad.json")
+
+
+def test_joint_names_that_clash_with_csv_columns_get_a_prefix(tmp_path):
+    from armswarm.urdf import planar_urdf
+
+    urdf = planar_urdf([10, 10], name="clash").replace('"joint1"', '"x"').replace('"joint2"', '"status"')
+    robot = aw.Robot.from_urdf_string(urdf, tip="tip")
+    assert robot.joint_names == ["x", "status"]
+    out = tmp_path / "o.csv"
+    run_batch(robot, [BatchGoal("a", (12.0, 5.0, 0.0))], out)
+    with open(out, newline="") as fh:
+        (row,) = list(csv.DictReader(fh))
+    assert list(row)[-5:-3] == ["q_x", "q_status"]
+    assert (row["q_x"], row["q_status"]) == (row["q0"], row["q1"]) and row["x"] == "12.0"

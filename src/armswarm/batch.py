@@ -17,7 +17,8 @@ The bracketed columns are there when some goal is a pose (the goal's orientation
 scalar first, w >= 0; empty for position goals). ``q0..q{nq-1}`` is the goal configuration (rad,
 or the length unit for prismatic joints), also for a failed goal (its best try), in the order of
 ``robot.joint_names``; the same values follow under the joints' own names (``panda_joint1``, ...),
-so a reader can pick a joint by name or by position. ``error`` is the tip's distance to the goal
+so a reader can pick a joint by name or by position (``q_<name>`` for every joint when some joint's
+name is also one of these columns). ``error`` is the tip's distance to the goal
 after the polish, ``rotation_error`` the orientation error (rad), ``clearance`` the configuration's
 minimum signed distance to obstacles and itself (``inf`` with no obstacle); ``time_s`` the plan's
 wall time [s]; ``seed`` the plan's seed. With ``path=True`` (``--path``) ``success`` also requires a
@@ -214,16 +215,23 @@ _BEFORE_Q = ("success", "status", "error", "clearance", "swarm_error", "iteratio
 _AFTER_Q = ("path_waypoints", "duration_s", "message")
 
 
+def joint_columns(joints: int | Sequence[str]) -> list[str]:
+    """The joint-named columns of the solutions CSV: the joint names themselves, or ``q_<name>`` for
+    every joint when some name would clash with another column (a joint called ``x``); none for an int."""
+    if isinstance(joints, int):
+        return []
+    names = [str(n) for n in joints]
+    own = {"id", "x", "y", "z", *_QUATERNION_COLUMNS, *_BEFORE_Q, "rotation_error", *_AFTER_Q,
+           *(f"q{i}" for i in range(len(names)))}
+    return names if not set(names) & own else [f"q_{n}" for n in names]
+
+
 def solution_columns(joints: int | Sequence[str], *, pose: bool = False) -> list[str]:
     """The solutions CSV header for a robot: ``joints`` is its ``joint_names`` (an int ``nq`` gives the
     positional ``q0..q{nq-1}`` columns alone, the header of files written before joint names).
     ``pose``: some goal has an orientation (its quaternion and ``rotation_error`` columns)."""
-    names = [] if isinstance(joints, int) else list(joints)
+    names = joint_columns(joints)
     nq = joints if isinstance(joints, int) else len(names)
-    clash = set(names) & {"id", "x", "y", "z", *_QUATERNION_COLUMNS, *_BEFORE_Q, "rotation_error", *_AFTER_Q,
-                          *(f"q{i}" for i in range(nq))}
-    if clash or len(set(names)) != len(names):
-        raise InvalidInputError(f"joint names {sorted(clash) or names} clash with the solutions CSV's own columns")
     before = list(_BEFORE_Q)
     if pose:
         before.insert(before.index("error") + 1, "rotation_error")
@@ -272,7 +280,7 @@ class Solution:
         """The row's values in ``columns`` order (:func:`solution_columns`; None for an empty cell)."""
         values = {"id": self.goal.id, **dict(zip("xyz", self.goal.position)),
                   **dict(zip(_QUATERNION_COLUMNS, self.goal.orientation or ())), **self.row,
-                  **{name: self.row[f"q{i}"] for i, name in enumerate(joint_names)}}
+                  **{name: self.row[f"q{i}"] for i, name in enumerate(joint_columns(joint_names))}}
         return [values.get(c) for c in columns]
 
 
