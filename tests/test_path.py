@@ -346,5 +346,13 @@ def test_a_colliding_or_malformed_joint_goal_is_refused_honestly(planar5):
         aw.plan(planar5, aw.JointGoal([0.0, 1.0]), scene)
     with pytest.raises(aw.InvalidInputError, match="outside the joint limits"):
         aw.plan(planar5, aw.JointGoal([0, 0, 0, 0, 10.0]), scene)
+    with pytest.raises(aw.InvalidInputError, match="joint goal 'ready' is not a named state"):
+        aw.plan(planar5, aw.JointGoal("ready"), scene)  # planar5 has no named states
     with pytest.raises(aw.InvalidInputError, match="joint goal must be"):
-        aw.plan(planar5, aw.JointGoal("ready"), scene)
+        aw.plan(planar5, aw.JointGoal({"a": 1}), scene)
+
+
+def test_a_joint_goal_can_be_a_named_state(panda):
+    p = aw.plan(panda, aw.JointGoal("default"), start=np.zeros(7) + 0.1 * (panda.lower + panda.upper), seed=0)
+    assert p.success, p.message
+    np.testing.assert_array_equal(p.q, panda.named_states["default"])

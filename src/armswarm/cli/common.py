@@ -11,6 +11,7 @@ from typing import Any
 from .. import checks
 from ..errors import InvalidInputError
 from ..executor import DEFAULT_CONNECT_TIMEOUT_S, Executor
+from ..goal import pose_matrix
 from ..library import load_robot, robot_names
 from ..optim import METHODS
 from ..robot import Robot
@@ -18,6 +19,7 @@ from ..scenarios import scene_names
 from ..settings import PENALTIES, PREFERENCES, STRATEGIES, PlanSettings
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader closed the pipe
 
 
 def positive_int(text: str) -> int:
@@ -57,6 +59,8 @@ def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, sw
     p.add_argument("--robot", default="planar5", help=f"named robot ({', '.join(robot_names())}) or a URDF path")
     p.add_argument("--tip", help="tip frame (default: the last link of the chain)")
     p.add_argument("--package-dir", action="append", default=[], help="folder for package:// mesh paths (repeatable)")
+    p.add_argument("--srdf", default=None, metavar="FILE",
+                   help="SRDF of the robot: its disabled collision pairs and named states (group_state)")
     p.add_argument("--scene", default="free", help=f"named scene ({', '.join(scene_names())}) or a .toml/.json file")
     p.add_argument("--method", default="pso-c", choices=METHODS)
     seed_help = ("the run's seed (>= 0); each task's seed is derived from it and the task's identity"
@@ -98,17 +102,53 @@ def add_executor_args(p: argparse.ArgumentParser) -> None:
 
 def add_output_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress (default: a bar in a terminal, else a line every 10 s on stderr)")
     p.add_argument("--progress", action="store_true", help="progress bar even when stderr is not a terminal")
 
 
-def show_progress(args: argparse.Namespace) -> bool:
-    return (not args.quiet and sys.stderr.isatty()) or args.progress
+def show_progress(args: argparse.Namespace) -> bool | str:
+    """A bar in a terminal (or with ``--progress``), periodic lines when stderr is piped, nothing with
+    ``--quiet``."""
+    if args.progress:
+        return True
+    if args.quiet:
+        return False
+    return True if sys.stderr.isatty() else "lines"
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:
-    """``--robot`` (a name or a URDF path) with ``--tip`` and ``--package-dir``."""
-    return load_robot(args.robot, tip=args.tip, package_dirs=args.package_dir or None)
+    """``--robot`` (a name or a URDF path) with ``--tip``, ``--package-dir`` and ``--srdf``."""
+    return load_robot(args.robot, tip=args.tip, package_dirs=args.package_dir or None,
+                      srdf=getattr(args, "srdf", None))
+
+
+def add_orientation_args(p: argparse.ArgumentParser) -> None:
+    """``--quat W X Y Z`` or ``--rpy R P Y``: the orientation of a pose goal (with ``--goal X Y Z``)."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--quat", type=float, nargs=4, default=None, metavar=("W", "X", "Y", "Z"),
+                       help="goal orientation as a unit quaternion, scalar first (w x y z), world frame")
+    group.add_argument("--rpy", type=float, nargs=3, default=None, metavar=("R", "P", "Y"),
+                       help="goal orientation as roll pitch yaw in rad, about the fixed x, y, z axes in that order "
+                            "(as in URDF: R = Rz(yaw) Ry(pitch) Rx(roll))")
+
+
+def goal_from_args(args: argparse.Namespace) -> Any:
+    """``--goal`` as a position, or with ``--quat`` / ``--rpy`` a 4x4 pose (:func:`armswarm.goal.pose_matrix`)."""
+    if args.quat is None and args.rpy is None:
+        return args.goal
+    if len(args.goal) != 3:
+        raise InvalidInputError(f"a pose goal (--quat or --rpy) needs --goal X Y Z, got {len(args.goal)} values")
+    return pose_matrix(args.goal, quat=args.quat, rpy=args.rpy)
+
+
+def start_from_args(values: list[str] | None) -> str | list[float] | None:
+    """``--start``: one name (a named state of the robot) or joint values."""
+    if values is None:
+        return None
+    if len(values) == 1 and not checks.is_number_text(values[0]):
+        return values[0]
+    return [checks.number_text(v, "--start:") for v in values]
 
 
 def settings_from_args(args: argparse.Namespace, **overrides: Any) -> PlanSettings:

@@ -64,8 +64,9 @@ def chromium(executable: str | os.PathLike | None = None) -> Iterator[Any]:
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        raise BrowserNotFoundError("the playwright Python package is needed to render pages "
-                                   "(pip install playwright; no browser download is needed)") from None
+        raise BrowserNotFoundError("the playwright Python package is needed to render pages: pip install "
+                                   "'armswarm[viz]' (playwright; it uses the system Chromium, no browser download "
+                                   "is needed)") from None
     path = find_chromium(executable)
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=path, args=list(CHROMIUM_ARGS), headless=True)
@@ -114,3 +115,12 @@ def next_frames(page: Any, n: int = 2) -> None:
     """Wait until the browser has drawn ``n`` more animation frames."""
     page.evaluate("(n) => new Promise(done => { const step = k => k ? requestAnimationFrame(() => step(k - 1))"
                   " : done(); step(n); })", n)
+
+
+# meshcat's dat.GUI panel ("Open Controls"): useful in a live page, clutter in a picture.
+HIDE_CONTROLS_CSS = ".dg.ac, .dg.main { display: none !important; }"
+
+
+def hide_controls(page: Any) -> None:
+    """Hide meshcat's control panel (the "Open Controls" bar) in an open page, e.g. before a screenshot."""
+    page.add_style_tag(content=HIDE_CONTROLS_CSS)
