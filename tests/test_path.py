@@ -356,3 +356,30 @@ def test_a_joint_goal_can_be_a_named_state(panda):
     p = aw.plan(panda, aw.JointGoal("default"), start=np.zeros(7) + 0.1 * (panda.lower + panda.upper), seed=0)
     assert p.success, p.message
     np.testing.assert_array_equal(p.q, panda.named_states["default"])
+
+
+# ----------------------------------------------------------------------------- OMPL backend
+ompl_needed = pytest.mark.skipif(not aw.path.ompl_backend.ompl_available(),
+                                 reason="OMPL's Python bindings are not installed (the 'ompl' extra)")
+
+
+@ompl_needed
+@pytest.mark.parametrize("planner", ["RRTConnect", "PRM"])
+def test_an_ompl_planner_gives_a_path_proven_like_ours(planar5, planner):
+    scene = aw.paper_scene(2)
+    ours = aw.plan(planar5, (22, 22), scene, start=START_BEHIND_OBSTACLE_1, seed=0)
+    theirs = aw.plan(planar5, (22, 22), scene, start=START_BEHIND_OBSTACLE_1, seed=0, path_planner=f"ompl:{planner}",
+                     path_time_budget_s=2.0)
+    assert ours.success and theirs.success, theirs.message
+    assert theirs.path_info.method == f"ompl:{planner}" and theirs.path_info.certified
+    np.testing.assert_array_equal(theirs.path[0], START_BEHIND_OBSTACLE_1)
+    np.testing.assert_array_equal(theirs.path[-1], theirs.q)
+    assert all(free_2d(q) for q in dense(theirs.path))  # independent 2-D check
+    assert all(free_2d(q) for q in theirs.trajectory.sample(1e-3).q)
+
+
+def test_an_unknown_path_planner_is_refused_with_the_choices(planar5):
+    with pytest.raises(aw.InvalidInputError, match="RRTConnect"):
+        aw.plan(planar5, (22, 22), path_planner="ompl:RRTConect")
+    with pytest.raises(aw.InvalidInputError, match="path_planner"):
+        aw.plan(planar5, (22, 22), path_planner="rrt")

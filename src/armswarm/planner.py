@@ -20,6 +20,7 @@ import numpy as np
 from .goal import JointGoal, default_tol  # noqa: F401 - default_tol is part of this module's API
 from .optim.base import as_generator
 from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal, prove_timed
+from .path.ompl_backend import planner_name
 from .problem import Problem, build_problem, check_start_free, infeasible_reason, parse_goal_configuration
 from .report import report, report_infeasible, verify
 from .result import Plan
@@ -73,6 +74,8 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
               obstacle, for the goal configuration, the path and the certification;
             * ``timing`` (``"auto"``, ``"toppra"``, ``"stop"``), ``velocity_scale``,
               ``acceleration_scale``: how the path is timed (:mod:`armswarm.path.timing`);
+            * ``path_planner``: ``"armswarm"`` (default) or ``"ompl:RRTConnect"``, ``"ompl:BITstar"``...
+              (:mod:`armswarm.path.ompl_backend`, needs ``ompl``);
             * the swarm's options (:class:`~armswarm.optim.SolverOptions`, defaults the paper's):
               ``pop_size``, ``max_iter``, ``restart_after``, ``n_elites``, ``params``, ``init``,
               ``x0`` (configurations placed in the initial population), ``bounds_mode``,
@@ -133,7 +136,8 @@ def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator
     motion = MotionChecker(problem.search)
     q, path_info = path_to_some_goal(motion, problem.goal, problem.start, found.q, found.others, found.spares, rng,
                                      refine=settings.polish, max_iter=settings.path_max_iter,
-                                     budget_s=settings.path_time_budget_s)
+                                     budget_s=settings.path_time_budget_s,
+                                     planner=planner_name(settings.path_planner))
     if not path_info.certified:
         return q, path_info, None
     limits = joint_limits_for_timing(problem.robot, velocity_scale=settings.velocity_scale,

@@ -19,6 +19,7 @@ from typing import Any
 from . import checks
 from .errors import InvalidInputError, UnknownChoiceError
 from .optim import SolverOptions
+from .path.ompl_backend import planner_name
 from .path.timing import TIMINGS
 
 PENALTIES = ("paper", "clearance")
@@ -59,6 +60,8 @@ class PlanSettings:
         timing: how the path is timed: ``"auto"`` (time-optimal with toppra when installed, else
             at rest at each waypoint), ``"toppra"`` or ``"stop"`` (:mod:`armswarm.path.timing`).
         velocity_scale, acceleration_scale: fractions in (0, 1] of the joint limits the trajectory uses.
+        path_planner: ``"armswarm"`` (RRT-Connect over the sampled check, :mod:`armswarm.path.rrt`) or
+            ``"ompl:NAME"``, one of OMPL's planners (:mod:`armswarm.path.ompl_backend`, needs ``ompl``).
     """
 
     swarm: SolverOptions = field(default_factory=SolverOptions)
@@ -80,6 +83,7 @@ class PlanSettings:
     timing: str = "auto"
     velocity_scale: float = 1.0
     acceleration_scale: float = 1.0
+    path_planner: str = "armswarm"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -120,6 +124,10 @@ class PlanSettings:
             if not (checks.is_real(value) and 0 < value <= 1):
                 raise InvalidInputError(f"{name} must be a number in (0, 1], got {value!r}")
             set_(self, name, float(value))
+        if not isinstance(self.path_planner, str):
+            raise InvalidInputError(f"path_planner must be a string ('armswarm' or 'ompl:NAME'), "
+                                    f"got {self.path_planner!r}")
+        planner_name(self.path_planner)
 
     @property
     def method(self) -> str:

@@ -11,8 +11,15 @@
 from .goals import RRT_GOAL_ATTEMPTS, path_to_some_goal
 from .motion import RESOLUTION_PER_REACH, MotionChecker, motion_bound
 from .rrt import PathResult, path_length, plan_path, rrt_connect, shortcut, straight_path
-from .timing import (ACCEL_PER_VELOCITY, DEFAULT_VELOCITY, TIMINGS, Trajectory, joint_limits_for_timing,
-                     prove_timed, toppra_available)
+from .timing import (
+                     ACCEL_PER_VELOCITY,
+                     DEFAULT_VELOCITY,
+                     TIMINGS,
+                     Trajectory,
+                     joint_limits_for_timing,
+                     prove_timed,
+                     toppra_available,
+)
 
 __all__ = [
     "ACCEL_PER_VELOCITY", "DEFAULT_VELOCITY", "RESOLUTION_PER_REACH", "RRT_GOAL_ATTEMPTS", "MotionChecker",

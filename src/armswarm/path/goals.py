@@ -18,6 +18,7 @@ import numpy as np
 from ..goal import Goal
 from ..refine import DISTINCT_RAD, goal_errors, polish
 from .motion import MotionChecker
+from .ompl_backend import plan_path_ompl
 from .rrt import PathResult, plan_path, straight_if_free, straight_path
 
 # RRT-Connect tries at most this many goal configurations, nearest first.
@@ -26,13 +27,14 @@ RRT_GOAL_ATTEMPTS = 3
 
 def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_best: np.ndarray,
                       others: list[np.ndarray], spares: Callable[[], list[np.ndarray]], rng: np.random.Generator, *,
-                      refine: bool = True, max_iter: int = 3000, budget_s: float = 20.0
-                      ) -> tuple[np.ndarray, PathResult]:
+                      refine: bool = True, max_iter: int = 3000, budget_s: float = 20.0,
+                      planner: str | None = None) -> tuple[np.ndarray, PathResult]:
     """(goal configuration, path result) from ``start`` (module docstring).
 
     ``q_best`` is a verified goal configuration, ``others`` the swarm's other distinct answers
     (unpolished), ``spares()`` more free candidates (built only when RRT-Connect fails); ``refine``
-    polishes a candidate before it is used. With no path, the answer stays ``q_best``.
+    polishes a candidate before it is used; ``planner`` is an OMPL planner's name
+    (:mod:`armswarm.path.ompl_backend`) or None for RRT-Connect. With no path, the answer stays ``q_best``.
     """
     t0 = time.perf_counter()
     world = motion.world
@@ -69,10 +71,14 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
                 tried.append(q)
                 yield q
 
+    def search(target: np.ndarray, left_s: float) -> PathResult:
+        if planner is None:
+            return plan_path(motion, start, target, rng, max_iter=max_iter, time_budget_s=left_s, straight_first=False)
+        return plan_path_ompl(motion, start, target, rng, planner, time_budget_s=left_s)
+
     goals = goal_configurations()
     first = target = next(goals)
-    found = plan_path(motion, start, target, rng, max_iter=max_iter,
-                      time_budget_s=max(budget_s - (time.perf_counter() - t0), 0.0), straight_first=False)
+    found = search(target, max(budget_s - (time.perf_counter() - t0), 0.0))
     attempts, iterations = 1, found.iterations
     while found.path is None and attempts < RRT_GOAL_ATTEMPTS:
         nxt = next(goals, None)
@@ -80,7 +86,7 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
         if nxt is None or left_s <= 0:
             break
         target = nxt
-        found = plan_path(motion, start, target, rng, max_iter=max_iter, time_budget_s=left_s, straight_first=False)
+        found = search(target, left_s)
         attempts, iterations = attempts + 1, iterations + found.iterations
     if attempts > 1:
         note = (f"the {_ordinal(attempts)} goal configuration tried" if found.path is not None

@@ -1,0 +1,112 @@
+"""OMPL's geometric planners as an optional path backend: ``plan(..., path_planner="ompl:RRTConnect")``.
+
+Needs the ``ompl`` package (OMPL 2.x's Python bindings; ``pip install 'armswarm[ompl]'``). The joint box
+is OMPL's ``RealVectorStateSpace``; a state is valid when it is collision-free in armswarm's search
+world (the same :class:`~armswarm.collision.CollisionWorld` our planner uses), and OMPL's discrete
+motion validator checks a motion at the joint resolution of our sampled check
+(:data:`~armswarm.path.motion.STEP_RAD`). OMPL's path simplifier shortens the path; then the path
+gets the same collision proof and repairs as ours (:func:`~armswarm.path.rrt.plan_path`), so a
+returned path is proven in the same way whichever planner found it.
+
+OMPL seeds its random generators once per process (``ompl::RNG::setSeed`` before any planner
+exists): the first plan in a process with a given seed is repeatable; later ones draw on from there.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from .motion import MotionChecker
+from .rrt import PathResult, _repair, path_length
+
+# OMPL's planners armswarm offers by name (geometric planners that need no optimisation objective
+# beyond path length).
+PLANNERS = ("RRTConnect", "RRT", "RRTstar", "BITstar", "PRM", "PRMstar", "KPIECE1", "BKPIECE1", "LBKPIECE1",
+            "InformedRRTstar", "SORRTstar", "AORRTC")
+_seeded: list[int] = []
+
+
+def ompl_available() -> bool:
+    try:
+        import ompl  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def planner_name(path_planner: str) -> str | None:
+    """The OMPL planner of a ``path_planner`` setting (``"ompl:NAME"``), None for armswarm's own."""
+    if path_planner == "armswarm":
+        return None
+    prefix, _, name = path_planner.partition(":")
+    if prefix != "ompl" or name not in PLANNERS:
+        raise InvalidInputError(f"path_planner must be 'armswarm' or 'ompl:NAME' with NAME one of "
+                                f"{', '.join(PLANNERS)}; got {path_planner!r}")
+    return name
+
+
+def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator,
+                   planner: str, *, time_budget_s: float = 20.0) -> PathResult:
+    """A proven collision-free path start -> goal found by OMPL's ``planner`` (module docstring)."""
+    if not ompl_available():
+        raise InvalidInputError("path_planner='ompl:...' needs OMPL's Python bindings: pip install 'armswarm[ompl]'")
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_WARN)
+    if not _seeded:  # OMPL takes one seed per process, before its first generator
+        ou.RNG.setSeed(int(rng.integers(1, 2**31)))
+        _seeded.append(1)
+    t0 = time.perf_counter()
+    robot, world = motion.robot, motion.world
+    n = robot.nq
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for j in range(n):
+        bounds.setLow(j, float(robot.lower[j]))
+        bounds.setHigh(j, float(robot.upper[j]))
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+    to_pin = robot.to_pinocchio if robot.model.nq != robot.model.nv else None
+    buffer = np.empty(n)
+
+    def valid(state) -> bool:
+        for j in range(n):
+            buffer[j] = state[j]
+        return not world.collide_one(buffer if to_pin is None else to_pin(buffer[None])[0])
+
+    setup.setStateValidityChecker(valid)
+    information = setup.getSpaceInformation()
+    information.setStateValidityCheckingResolution(min(1.0, motion.step_rad / space.getMaximumExtent()))
+    a, b = space.allocState(), space.allocState()
+    for j in range(n):
+        a[j], b[j] = float(start[j]), float(goal[j])
+    setup.setStartAndGoalStates(a, b)
+    setup.setPlanner(getattr(og, planner)(information))
+    solved = setup.solve(float(time_budget_s))
+    exact = bool(solved) and setup.haveExactSolutionPath()
+    if not exact:
+        return PathResult(None, "none", math.nan, math.nan, 0, time.perf_counter() - t0,
+                          f"OMPL {planner} found no collision-free path in {time.perf_counter() - t0:.2f} s")
+    states = setup.getSolutionPath().getStates()
+    raw = np.array([[s[j] for j in range(n)] for s in states])
+    setup.simplifySolution(max(0.0, time_budget_s - (time.perf_counter() - t0)))
+    states = setup.getSolutionPath().getStates()
+    smooth = np.array([[s[j] for j in range(n)] for s in states])
+    smooth[0], smooth[-1] = start, goal  # OMPL copies them; keep them bit for bit
+    deadline = t0 + time_budget_s
+    smooth, repaired, _ = _repair(motion, smooth, rng, max_iter=10_000, deadline=deadline)
+    elapsed = time.perf_counter() - t0
+    if smooth is None:
+        return PathResult(None, "none", path_length(raw), math.nan, 0, elapsed,
+                          f"OMPL {planner} found a path, but a segment of it failed the collision proof after "
+                          "re-planning")
+    note = f", {repaired} segment{'s' if repaired != 1 else ''} re-planned for the proof" if repaired else ""
+    return PathResult(smooth, f"ompl:{planner}", path_length(raw), path_length(smooth), 0, elapsed,
+                      f"OMPL {planner} path, {len(raw)} -> {len(smooth)} waypoints after simplification{note}",
+                      certified=True)
