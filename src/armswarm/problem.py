@@ -214,7 +214,8 @@ def parse_goal_configuration(robot: Robot, goal: Any) -> np.ndarray:
     value = named_state(robot, goal.q, "joint goal") if isinstance(goal.q, str) else goal.q
     arr = np.asarray(value, dtype=float) if _is_numeric(value) else None
     if arr is None or arr.shape != (robot.nq,) or not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"a joint goal must be {robot.nq} finite joint values for {robot.name!r}, got {goal.q!r}")
+        raise InvalidInputError(f"a joint goal must be {robot.nq} finite joint values for {robot.name!r}, "
+                                f"got {goal.q!r}")
     outside = np.flatnonzero((arr < robot.lower) | (arr > robot.upper))
     if len(outside):
         details = ", ".join(f"{robot.joint_names[i]}={arr[i]:.4g} not in [{robot.lower[i]:.4g}, {robot.upper[i]:.4g}]"

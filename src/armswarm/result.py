@@ -168,7 +168,8 @@ class Plan:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (lists and plain numbers). ``q``, ``start`` and ``path`` rows are in the order
         of ``joint_names``; ``goal`` is a position of ``tip_frame``; ``rotation_error`` and ``rot_tol``
-        are None for position goals."""
+        are None for position goals; ``trajectory`` is the timed motion as a ``JointTrajectory``-shaped
+        dict (:meth:`Trajectory.to_dict <armswarm.path.Trajectory.to_dict>`) or None."""
         return {
             "success": self.success, "status": self.status, "message": self.message,
             "q": self.q.tolist(), "error": self.error, "clearance": _finite_or_none(self.clearance),
@@ -185,6 +186,8 @@ class Plan:
             "path": None if self.path is None else self.path.tolist(),
             "path_method": None if self.path_info is None else self.path_info.method,
             "duration_s": None if self.trajectory is None else self.trajectory.duration,
+            "trajectory": None if self.trajectory is None else self.trajectory.to_dict(
+                None if self.robot is None else list(self.robot.joint_names)),
             "robot": None if self.robot is None else self.robot.name,
             "scene": None if self.scene is None else self.scene.name,
         }

@@ -41,6 +41,17 @@ def _positive_number(text: str, expected: str) -> float:
     return value
 
 
+def non_negative_float(text: str) -> float:
+    """An argparse type: a finite number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
 def swarm_tol_arg(text: str) -> float | str:
     """``--swarm-tol``: ``auto``, ``tol`` or a number > 0 (see ``swarm_tol`` in :func:`armswarm.plan`)."""
     return text if text in ("auto", "tol") else _positive_number(text, "auto, tol or a number > 0")

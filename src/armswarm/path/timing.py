@@ -23,9 +23,11 @@ Limits come from the URDF (velocity) or the documented defaults, times ``velocit
 
 from __future__ import annotations
 
+import csv
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -272,6 +274,18 @@ class Trajectory:
     def __repr__(self) -> str:
         return (f"Trajectory({len(self.waypoints)} waypoints, {self.timing}, {self.duration:.3f} s, "
                 f"{len(self.t)} samples)")
+
+
+def write_trajectory_csv(trajectory: Trajectory, joint_names: list[str], path: str | Path) -> Path:
+    """The samples as CSV: ``t`` (s), then ``<joint>`` positions, ``<joint>_vel``, ``<joint>_acc`` per joint."""
+    out = Path(path)
+    header = ["t", *joint_names, *(f"{n}_vel" for n in joint_names), *(f"{n}_acc" for n in joint_names)]
+    with out.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for t, q, qd, qdd in zip(trajectory.t, trajectory.q, trajectory.qd, trajectory.qdd):
+            writer.writerow([repr(float(t)), *map(repr, q.tolist()), *map(repr, qd.tolist()), *map(repr, qdd.tolist())])
+    return out
 
 
 def prove_timed(motion: Any, trajectory: Trajectory, *, max_points: int = 200_000) -> bool:
