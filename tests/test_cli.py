@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from armswarm.cli import main
@@ -138,3 +139,35 @@ def test_bench_ik_runs_the_clutter_benchmark_and_writes_its_outputs(tmp_path, ca
     assert "kinova, pose goals, 2 targets per family" in text and "| all | armswarm | 4 |" in text
     for name in ("ik_kinova_pose.csv", "ik_kinova_pose_summary.md", "ik_kinova_pose_summary.png"):
         assert (out / name).stat().st_size > 0
+
+
+def test_plan_to_a_joint_goal_with_padding_writes_the_timed_trajectory(tmp_path):
+    import armswarm as aw
+
+    out = tmp_path / "traj.csv"
+    goal = [0.4, -0.7, -1.4, -1.5, 0.9]
+    assert aw.load_robot("planar5").clearance(np.array(goal), aw.paper_scene(2)) > 1.0  # free, beyond the padding
+    r = run_cli("plan", "--robot", "planar5", "--scene", "paper-2", "--joint-goal", *map(str, goal),
+                "--padding", "0.5", "--timing", "stop", "--velocity-scale", "0.5", "--seed", "0", "--json",
+                "--trajectory-csv", str(out))
+    assert r.returncode == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert data["success"] and data["found_by"] == "given"
+    assert data["q"] == goal
+    traj = data["trajectory"]
+    assert traj["joint_names"] == data["joint_names"] and traj["timing"] == "stop"
+    assert traj["points"][-1]["positions"] == pytest.approx(data["q"])
+    rows = out.read_text().splitlines()
+    assert rows[0].split(",")[:2] == ["t", data["joint_names"][0]]
+    assert len(rows) == len(traj["points"]) + 1
+    speeds = np.abs(np.array([p["velocities"] for p in traj["points"]]))
+    assert speeds.max() <= 0.5 * 1.0 + 1e-9  # planar5's URDF velocity 1 rad/s, scaled by 0.5
+
+
+def test_plan_refuses_bad_path_options_in_one_line():
+    for args, words in ((["--velocity-scale", "2"], "velocity_scale"), (["--path-planner", "ompl:Nope"], "RRTConnect"),
+                        (["--padding", "-1"], "--padding")):
+        r = run_cli("plan", "--robot", "planar5", "--goal", "22", "22", *args)
+        assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, (args, r.stderr)
+    r = run_cli("plan", "--robot", "planar5", "--goal", "22", "22", "--trajectory-csv", "/nonexistent/dir/t.csv")
+    assert r.returncode == 2 and "does not exist" in r.stderr

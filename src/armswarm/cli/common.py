@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
+from pathlib import Path
 from typing import Any
 
 from .. import checks
@@ -126,6 +128,20 @@ def show_progress(args: argparse.Namespace) -> bool | str:
     if args.quiet:
         return False
     return True if sys.stderr.isatty() else "lines"
+
+
+def output_path(path: str, what: str) -> Path:
+    """An output file named on the command line, checked before the work: not a folder, in a folder
+    that exists and can be written."""
+    out = Path(path)
+    if out.is_dir():
+        raise InvalidInputError(f"{what} {out} is a folder; give a file name")
+    folder = out.parent if str(out.parent) else Path(".")
+    if not folder.is_dir():
+        raise InvalidInputError(f"{what} {out}: the folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (out.exists() and not os.access(out, os.W_OK)):
+        raise InvalidInputError(f"{what} {out} cannot be written (permission denied)")
+    return out
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:

@@ -6,6 +6,8 @@ import argparse
 import json
 
 from ..checks import html_path
+from ..goal import JointGoal
+from ..path.timing import TIMINGS, write_trajectory_csv
 from ..planner import plan
 from ..scenarios import load_scene
 from .common import (
@@ -14,6 +16,8 @@ from .common import (
     add_orientation_args,
     add_problem_args,
     goal_from_args,
+    non_negative_float,
+    output_path,
     robot_from_args,
     settings_from_args,
     start_from_args,
@@ -23,10 +27,17 @@ from .common import (
 def run(args: argparse.Namespace) -> int:
     if args.html:
         args.html = html_path(args.html, "--html")  # before the work, not after it
+    if args.trajectory_csv:
+        args.trajectory_csv = output_path(args.trajectory_csv, "--trajectory-csv")
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
-    result = plan(robot, goal_from_args(args), scene, start=start_from_args(args.start), seed=args.seed,
-                  settings=settings_from_args(args))
+    goal = JointGoal(start_from_args(args.joint_goal)) if args.joint_goal else goal_from_args(args)
+    settings = settings_from_args(args, padding=args.padding, timing=args.timing, velocity_scale=args.velocity_scale,
+                                  acceleration_scale=args.acceleration_scale, path_planner=args.path_planner,
+                                  path=not args.no_path)
+    result = plan(robot, goal, scene, start=start_from_args(args.start), seed=args.seed, settings=settings)
+    if args.trajectory_csv and result.trajectory is not None:
+        write_trajectory_csv(result.trajectory, list(robot.joint_names), args.trajectory_csv)
     html = result.save_html(args.html, swarm=not args.no_swarm) if args.html else None
     if args.json:
         print(json.dumps({**result.to_dict(), "html": None if html is None else str(html)}))
@@ -43,13 +54,30 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_problem_args(p, seed_default=None, swarm_tol_default="auto", time_budget_default=1.0,
                      swarm_tol_help="goal cost at which the swarm hands over to the polish: auto (default, reach / "
                                     "10), tol (the swarm alone meets the tolerance, as in the paper) or a number")
-    p.add_argument("--goal", type=float, nargs="+", required=True, metavar="X",
-                   help="goal position of the tip: X Y [Z] (world frame, the robot's length unit)")
+    goal = p.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--goal", type=float, nargs="+", metavar="X",
+                      help="goal position of the tip: X Y [Z] (world frame, the robot's length unit)")
+    goal.add_argument("--joint-goal", nargs="+", metavar="Q",
+                      help="a goal configuration instead of a tip goal: joint values (rad) or a named state; the "
+                           "path goes to exactly it")
     add_orientation_args(p)
     p.add_argument("--start", nargs="+", default=None, metavar="Q",
                    help="start configuration: joint values (rad), or the name of one of the robot's named states "
                         "(an SRDF group_state, e.g. default for the Panda)")
     p.add_argument("--html", default=None, metavar="FILE", help="write a self-contained HTML animation")
     p.add_argument("--no-swarm", action="store_true", help="leave the swarm's ghost arms out of the HTML")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--json", action="store_true", help="print one JSON object (the trajectory included)")
+    p.add_argument("--padding", type=non_negative_float, default=0.0, metavar="DIST",
+                   help="minimum clearance of every moving link from the obstacles (length unit; default 0)")
+    p.add_argument("--no-path", action="store_true", help="the goal configuration only, no path")
+    p.add_argument("--path-planner", default="armswarm", metavar="NAME",
+                   help="armswarm (default) or ompl:RRTConnect, ompl:BITstar, ... (needs the ompl extra)")
+    p.add_argument("--timing", default="auto", choices=TIMINGS,
+                   help="auto (time-optimal with toppra when installed), toppra, or stop (at rest at each waypoint)")
+    p.add_argument("--velocity-scale", type=float, default=1.0, metavar="F",
+                   help="fraction in (0, 1] of the joint velocity limits")
+    p.add_argument("--acceleration-scale", type=float, default=1.0, metavar="F",
+                   help="fraction in (0, 1] of the joint acceleration limits")
+    p.add_argument("--trajectory-csv", default=None, metavar="FILE",
+                   help="write the timed trajectory: t, then positions, velocities, accelerations per joint")
     p.set_defaults(func=run)
