@@ -4,6 +4,8 @@
   collision proof, bound to one collision world;
 * :mod:`~armswarm.path.rrt`: :func:`plan_path` (the straight segment, else RRT-Connect and random
   shortcutting), :class:`PathResult`;
+* :mod:`~armswarm.path.retreat`: retreat chains, the tip backed out of a tight spot in straight lines;
+* :mod:`~armswarm.path.ompl_backend`: OMPL's planners on the same checks and proof (optional);
 * :mod:`~armswarm.path.goals`: which of several goal configurations to go to;
 * :mod:`~armswarm.path.timing`: :class:`Trajectory`, time-optimal (toppra) or stop-at-waypoint timing.
 """
@@ -19,10 +21,12 @@ from .timing import (
                      joint_limits_for_timing,
                      prove_timed,
                      toppra_available,
+                     write_trajectory_csv,
 )
 
 __all__ = [
-    "ACCEL_PER_VELOCITY", "DEFAULT_VELOCITY", "RESOLUTION_PER_REACH", "RRT_GOAL_ATTEMPTS", "MotionChecker",
+    "ACCEL_PER_VELOCITY", "DEFAULT_VELOCITY", "RESOLUTION_PER_REACH", "RRT_GOAL_ATTEMPTS", "TIMINGS", "MotionChecker",
     "PathResult", "Trajectory", "joint_limits_for_timing", "motion_bound", "path_length", "path_to_some_goal",
-    "plan_path", "prove_timed", "rrt_connect", "shortcut", "straight_path", "TIMINGS", "toppra_available",
+    "plan_path", "prove_timed", "rrt_connect", "shortcut", "straight_path", "toppra_available",
+    "write_trajectory_csv",
 ]
