@@ -5,8 +5,9 @@ A joint step ``dq`` moves any point of the arm by at most ``sum_j |dq_j| * r_j``
 collision world once and answers two questions:
 
 * :meth:`MotionChecker.segment_free`, the planner's check, is *sampled*: points at most
-  :data:`STEP_RAD` apart on every joint and :data:`SAMPLE_BOUND_PER_REACH` x the reach apart in
-  motion bound, tested in bisection order (end points, midpoint, quarter
+  :data:`STEP_RAD` apart on every joint (the tree's short edges, :meth:`MotionChecker.free_prefix`)
+  and, for long segments (straight lines and shortcuts, which tend to graze obstacles),
+  :data:`SAMPLE_BOUND_PER_REACH` x the reach apart in motion bound, tested in bisection order (end points, midpoint, quarter
   points...) in one batched call that stops at the first collision, in the world with a small
   security margin (``resolution / 2``), so that planned paths keep a little clearance. A segment
   that ends at a configuration already closer than the margin to something (a goal deep in a
@@ -92,20 +93,23 @@ class MotionChecker:
         self._tiny = 1e-9 * reach
 
     # ----------------------------------------------------------------- sampled (planning)
-    def samples_between(self, a: np.ndarray, b: np.ndarray) -> int:
-        """How many steps the sampled check cuts the segment a -> b into (>= 1)."""
+    def samples_between(self, a: np.ndarray, b: np.ndarray, fine: bool = False) -> int:
+        """How many steps the sampled check cuts the segment a -> b into (>= 1): at most ``step_rad``
+        on every joint, and with ``fine`` at most ``sample_bound`` of motion bound."""
         d = np.abs(b - a)
-        return max(1, math.ceil(float(d.max()) / self.step_rad), math.ceil(float(d @ self.radii) / self.sample_bound))
+        n = max(1, math.ceil(float(d.max()) / self.step_rad))
+        return max(n, math.ceil(float(d @ self.radii) / self.sample_bound)) if fine else n
 
     def in_margin(self, q: np.ndarray) -> bool:
         """True when ``q`` is closer than the planning margin to an obstacle (or another link)."""
         return bool(self.planning_world.collide(self._to_pinocchio(np.asarray(q, dtype=float)[None]))[0])
 
-    def segment_free(self, a: np.ndarray, b: np.ndarray, *, margin: bool | None = None) -> bool:
+    def segment_free(self, a: np.ndarray, b: np.ndarray, *, margin: bool | None = None, fine: bool = True) -> bool:
         """Sampled check of the straight segment a -> b (module docstring). ``margin``: test in the
-        margin world (True), without (False), or decide from the end points (None)."""
+        margin world (True), without (False), or decide from the end points (None); ``fine``: also
+        bound the motion between samples (long segments, shortcuts), else only the joint step."""
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        n = self.samples_between(a, b)
+        n = self.samples_between(a, b, fine)
         s = _bisection_order(n)[:, None] / n
         if margin is None:
             margin = not (self.in_margin(a) or self.in_margin(b))
