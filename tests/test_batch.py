@@ -11,7 +11,7 @@ import time
 import pytest
 
 import armswarm as aw
-from armswarm.batch import BatchGoal, completed_goals, read_goals, run_batch, solution_columns
+from armswarm.batch import BatchGoal, completed_goals, read_goals, record_path, run_batch, solution_columns
 from armswarm.cli import main
 from armswarm.errors import InvalidInputError
 from armswarm.executor import Executor, task_seed
@@ -102,9 +102,10 @@ def test_resume_after_a_line_cut_mid_write_completes_without_duplicates(full_run
     lines = reference.read_bytes().splitlines(keepends=True)
     out = tmp_path / "cut.csv"
     out.write_bytes(b"".join(lines[:4]) + lines[4][:25])  # header, 3 rows, and a row cut mid-write
+    record_path(out).write_bytes(record_path(reference).read_bytes())
     assert completed_goals(out, solution_columns(5)) == {r["id"]: r["success"] == "True"
                                                          for r in read_rows(reference)[:3]}
-    assert out.read_bytes().endswith(b"\n")  # the cut line is gone
+    assert not out.read_bytes().endswith(b"\n")  # reading changes nothing
     goals = [BatchGoal(i, (x, y, 0.0)) for i, x, y in GOALS]
     with Executor(workers=2, progress=False) as pool:
         result = run_batch(planar5, goals, out, scene=scene, seed=0, resume=True, executor=pool)
@@ -120,9 +121,10 @@ def test_resume_when_even_the_header_was_cut(planar5, tmp_path):
     assert result.ran == 1 and [r["id"] for r in read_rows(out)] == ["a"]
 
 
-def test_an_existing_output_is_kept_unless_resumed_or_overwritten(full_run, planar5, tmp_path):
+def test_an_existing_output_is_kept_unless_resumed_or_overwritten(full_run, planar5, scene, tmp_path):
     out = tmp_path / "o.csv"
     out.write_bytes(full_run[0].read_bytes())
+    record_path(out).write_bytes(record_path(full_run[0]).read_bytes())
     goals = [BatchGoal("a", (22.0, 22.0, 0.0))]
     with pytest.raises(InvalidInputError, match="already exists; resume it"):
         run_batch(planar5, goals, out)
@@ -131,7 +133,7 @@ def test_an_existing_output_is_kept_unless_resumed_or_overwritten(full_run, plan
     other = aw.Robot.planar([10, 10, 10])
     with pytest.raises(InvalidInputError, match="another robot"):
         run_batch(other, goals, out, resume=True)
-    result = run_batch(planar5, goals, out, resume=True)  # "a" is there: nothing to do
+    result = run_batch(planar5, goals, out, scene=scene, resume=True)  # "a" is there: nothing to do
     assert (result.ran, result.done_before) == (0, 1)
     result = run_batch(planar5, goals, out, overwrite=True)
     assert result.ran == 1 and len(read_rows(out)) == 1

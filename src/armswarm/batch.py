@@ -19,18 +19,27 @@ configuration, and ``path_waypoints`` / ``duration_s`` describe it; the default 
 (``path=False``: goal configurations only, several times faster), and those columns are empty.
 Floats are written with Python's ``repr``, so they read back exactly.
 
-Streaming and resume: each row is written and flushed as soon as its goal is solved, so an
-interrupted run keeps every finished goal. ``resume=True`` reads the file first, drops a final
-line cut off mid-write (no trailing newline), and solves only the goals whose id is not there yet;
+Streaming and resume: each row is written as soon as its goal is solved, so an interrupted run
+keeps every finished goal. Beside ``out`` the batch keeps ``<out>.meta.json``, the record of the
+problem its rows answer (:func:`run_record`: robot, scene, seed, every plan setting). ``resume=True``
+checks before touching anything: the file must be a solutions CSV with this robot's columns, its
+record must match this run (else the error names what differs: "seed: 0 in the file, 3 now"), and
+every kept row must be for the position its id now asks for (a goals file without an ``id``
+column numbers its rows, so inserting a goal shifts the ids after it: that is refused, not
+misread). Only then a final line cut off mid-write is dropped and the missing goals are solved;
 rows already written, successful or not, are kept (a goal's seed depends only on the batch seed
-and its id, so solving it again would give the same row). Resuming with other settings (method,
-scene, seed) mixes them in one file: keep them the same.
+and its id, so solving it again would give the same row). A file that fails a check is left as
+it is. The output is locked (``fcntl.flock``) while a batch writes it: a second batch on the same
+file is refused at once. If the disk refuses a row (full, say), the run stops with
+:class:`~armswarm.errors.OutputError`; the rows written stay and ``resume`` finishes the run.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import json
 import os
 import time
 from collections.abc import Sequence
@@ -38,16 +47,22 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no output lock
+    fcntl = None
+
 from . import checks
-from .errors import InvalidInputError
+from .errors import InvalidInputError, OutputError
 from .executor import Executor, Shared, task_seed
 from .planner import plan
 from .robot import Robot, as_robot
 from .scene import ObstacleLike, Scene, as_scene
 from .settings import PlanSettings
 
-__all__ = ["BatchGoal", "BatchResult", "GoalsFileNotFoundError", "Solution", "completed_goals", "read_goals",
-           "run_batch", "solution_columns"]
+__all__ = ["BatchGoal", "BatchResult", "GoalsFileNotFoundError", "RECORD_FORMAT", "Solution", "check_distinct_paths",
+           "completed_goals", "read_goals", "record_differences", "record_path", "run_batch", "run_record",
+           "solution_columns"]
 
 
 class GoalsFileNotFoundError(InvalidInputError, FileNotFoundError):
@@ -164,39 +179,191 @@ def solve_goal(task: BatchTask) -> Solution:
     return Solution(task.goal.id, task.goal.position, (*(row[k] for k in _BEFORE_Q), *q, *(row[k] for k in _AFTER_Q)))
 
 
-def completed_goals(path: str | os.PathLike, columns: Sequence[str]) -> dict[str, bool]:
-    """Goal id -> success for every complete row of a solutions CSV, repairing the file first.
+#: The format tag of a batch's record of what its rows answer (``<out>.meta.json``).
+RECORD_FORMAT = "armswarm-batch/1"
 
-    A final line without its newline was cut off mid-write: it is removed from the file (the
-    file is truncated to its last complete line), so appending continues on a clean line. A
-    header-only or empty file gives ``{}``; an empty file gets no header here (the writer adds it).
+
+def record_path(out: str | os.PathLike) -> Path:
+    """Where a batch keeps the record of the problem ``out``'s rows answer: ``<out>.meta.json``."""
+    out = Path(out)
+    return out.with_name(out.name + ".meta.json")
+
+
+def _sha256(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()
+
+
+def run_record(robot: Robot, scene: Scene, settings: PlanSettings, seed: int) -> dict[str, Any]:
+    """What every row of a batch depends on besides its goal, as plain JSON values (as read back).
+
+    The robot (name, tip, joints, a digest of its URDF and of its self-collision pairs), the scene (name
+    and a digest of its obstacles), the batch seed and every plan setting.
+    """
+    obstacles = json.dumps([ob.to_dict() for ob in scene.obstacles], sort_keys=True, default=str)
+    record = {
+        "format": RECORD_FORMAT,
+        "robot": {"name": robot.name, "tip": robot.tip, "nq": robot.nq, "urdf_sha256": _sha256(robot.urdf_text),
+                  "self_pairs_sha256": _sha256(json.dumps(robot.self_collision_pairs))},
+        "scene": {"name": scene.name, "obstacles": len(scene.obstacles), "obstacles_sha256": _sha256(obstacles)},
+        "seed": seed,
+        "settings": settings.to_dict(),
+    }
+    return json.loads(json.dumps(record, default=str))
+
+
+def _describe(part: str, value: Any) -> str:
+    if not isinstance(value, dict):
+        return repr(value)
+    if part == "robot":
+        return f"{value.get('name')!r} (tip {value.get('tip')!r}, {value.get('nq')} joints)"
+    return f"{value.get('name')!r} ({value.get('obstacles')} obstacles)"
+
+
+def record_differences(stored: Any, now: dict[str, Any]) -> list[str]:
+    """What differs between a stored run record and this run's, one phrase each ("seed: 0 in the file, 3 now")."""
+    if not isinstance(stored, dict) or stored.get("format") != RECORD_FORMAT:
+        return ["the record's format"]
+    out = []
+    for part in ("robot", "scene"):
+        old, new = stored.get(part), now[part]
+        if old != new:
+            was, isnow = _describe(part, old), _describe(part, new)
+            detail = f"{was} in the file, {isnow} now" if was != isnow else f"{isnow}, but its content changed"
+            out.append(f"{part}: {detail}")
+    if stored.get("seed") != now["seed"]:
+        out.append(f"seed: {stored.get('seed')!r} in the file, {now['seed']!r} now")
+    old_settings = stored.get("settings") if isinstance(stored.get("settings"), dict) else {}
+    for name, value in now["settings"].items():
+        old = old_settings.get(name, "(not set)")
+        if old != value:
+            out.append(f"{name}: {old!r} in the file, {value!r} now")
+    return out
+
+
+class _Output:
+    """The solutions CSV of one batch run, locked for the run (``fcntl.flock``, exclusive).
+
+    Opening never truncates or creates more than an empty file; :meth:`check` reads what is there
+    and refuses (touching nothing) a file this batch did not write or whose rows answer another
+    problem; only then :meth:`prepare` repairs a cut last line, or starts the file.
+    """
+
+    def __init__(self, out: Path):
+        self.path = out
+        if out.is_dir():
+            raise InvalidInputError(f"the output {out} is a directory; give a file name such as {out / 'solutions.csv'}")
+        self.created = not out.exists()
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            self.fd = os.open(out, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise InvalidInputError(f"cannot write the output {out}: {exc.strerror or exc}") from None
+        if fcntl is not None:
+            try:
+                fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(self.fd)
+                raise InvalidInputError(f"{out} is being written by another armswarm batch right now (it holds the "
+                                        "file's lock); wait until it has finished, or use another output file") from None
+
+    def close(self, *, failed: bool = False) -> None:
+        if failed and self.created and os.fstat(self.fd).st_size == 0:
+            self.path.unlink(missing_ok=True)  # refused before anything was written: leave no trace
+        os.close(self.fd)
+
+    def read(self) -> bytes:
+        size = os.fstat(self.fd).st_size
+        return os.pread(self.fd, size, 0) if size else b""
+
+    def write(self, data: bytes) -> None:
+        """Append ``data``; OutputError (saying that resume finishes the run) when the disk refuses it."""
+        try:
+            _write_all(self.fd, data)
+        except OSError as exc:
+            raise OutputError(f"cannot write to {self.path} ({exc.strerror or exc}); every row written before is "
+                              "kept: make room, then run the same batch again with resume (--resume) to finish "
+                              "it") from None
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    """``os.write`` until all of ``data`` is written (the one place a batch writes its rows)."""
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _csv_line(cells: Sequence[Any]) -> bytes:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(["" if v is None else v for v in cells])
+    return buf.getvalue().encode("utf-8", "surrogatepass")
+
+
+def _not_ours(path: Path, why: str) -> InvalidInputError:
+    return InvalidInputError(f"{path} {why}; it was left as it is: use another output file, or overwrite it "
+                             "(overwrite=True, --overwrite) if it may be replaced")
+
+
+def completed_goals(path: str | os.PathLike, columns: Sequence[str],
+                    goals: Sequence[BatchGoal] | None = None) -> dict[str, bool]:
+    """Goal id -> success for every complete row of a solutions CSV (read only; nothing is changed).
+
+    A final line without its newline (cut off mid-write) is not a row. A header-only, empty or cut-header
+    file gives ``{}``. With ``goals``, each row whose id is one of theirs must be for the same position.
 
     Raises:
-        InvalidInputError: the header is not ``columns`` (another robot or another tool wrote it),
-            or a complete line does not have one value per column.
+        InvalidInputError: the file is not a solutions CSV with ``columns`` (another robot or another tool
+            wrote it), a complete line does not have one value per column, or a row's position is not
+            its goal's.
     """
-    path = Path(path)
-    data = path.read_bytes()
+    return _completed(Path(path), Path(path).read_bytes(), columns, goals)[0]
+
+
+def _completed(path: Path, data: bytes, columns: Sequence[str],
+               goals: Sequence[BatchGoal] | None) -> tuple[dict[str, bool], int]:
+    """:func:`completed_goals` of ``data`` (the file's bytes), and the length of its complete lines."""
+    header = ",".join(columns).encode() + b"\n"
     keep = data.rfind(b"\n") + 1  # end of the last complete line
-    if keep < len(data):
-        with path.open("r+b") as fh:
-            fh.truncate(keep)
-        data = data[:keep]
-    if not data:
-        return {}
-    rows = list(csv.reader(io.StringIO(data.decode("utf-8"))))
-    if rows[0] != list(columns):
-        raise InvalidInputError(f"{path} does not have the columns this batch writes (its header is "
-                                f"{','.join(rows[0])}; expected {','.join(columns)}): was it written for another "
-                                "robot? Use another output file, or overwrite it")
-    done: dict[str, bool] = {}
+    if keep == 0:  # nothing complete: empty, or a header cut mid-write
+        if not header.startswith(data):
+            raise _not_ours(path, "is not a solutions CSV of armswarm batch (its first line is not the header "
+                                  f"{header.decode().strip()})")
+        return {}, 0
+    if not data.startswith(header):
+        first = data[:data.find(b"\n")].decode("utf-8", "replace")
+        raise _not_ours(path, f"does not have the columns this batch writes (its header is {first[:200]}; "
+                              f"expected {','.join(columns)}): was it written for another robot, or by another tool?")
+    try:
+        text = data[:keep].decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise _not_ours(path, f"is not valid UTF-8 (byte {exc.start})") from None
+    try:
+        rows = list(csv.reader(io.StringIO(text)))
+    except csv.Error as exc:
+        raise _not_ours(path, f"cannot be read as CSV ({exc})") from None
+    position = {g.id: g.position for g in goals} if goals is not None else {}
     success = list(columns).index("success")
+    done: dict[str, bool] = {}
+    moved: list[str] = []
     for line, row in enumerate(rows[1:], start=2):
         if len(row) != len(columns):
             raise InvalidInputError(f"{path} line {line} has {len(row)} values for {len(columns)} columns; "
                                     "repair or remove that line to resume")
-        done[row[0]] = row[success] == "True"
-    return done
+        goal_id = row[0]
+        if goal_id in position:
+            try:
+                at = tuple(float(v) for v in row[1:4])
+            except ValueError:
+                at = None
+            if at != position[goal_id]:
+                moved.append(f"id {goal_id!r} on line {line}: ({', '.join(row[1:4])}) in the file, "
+                             f"({', '.join(map(repr, position[goal_id]))}) asked for")
+        done.setdefault(goal_id, row[success] == "True")
+    if moved:
+        more = f" and {len(moved) - 1} more" if len(moved) > 1 else ""
+        raise _not_ours(path, f"holds rows for other goals under the same ids ({moved[0]}{more}): the goals changed "
+                              "since it was written (a goals file without an id column numbers its rows, so adding a "
+                              "goal shifts every id after it; give it an id column)")
+    return done, keep
 
 
 @dataclass(frozen=True)
@@ -261,9 +428,11 @@ def run_batch(
         executor: where to run (default: this process); rows do not depend on it.
 
     Raises:
-        InvalidInputError: bad arguments, an existing ``out`` (see ``overwrite``), or an ``out``
-            written with other columns. KeyboardInterrupt propagates after the file is closed:
-            every row written so far stays, ready for ``resume``.
+        InvalidInputError: bad arguments, an existing ``out`` (see ``overwrite``), an ``out`` that
+            cannot be written or that another batch is writing, or (``resume``) an ``out`` that is not
+            this batch's: other columns, another problem, rows for other goals (module docstring).
+        OutputError: the disk refused a row; the rows written so far stay, ready for ``resume``.
+            KeyboardInterrupt propagates after the file is closed, likewise.
     """
     robot = as_robot(robot)
     seed = checks.count(seed, "seed", 0)
@@ -283,39 +452,99 @@ def run_batch(
 
     out = Path(out)
     columns = solution_columns(robot.nq)
-    existing = out.is_file() and out.stat().st_size > 0
-    if existing and not (resume or overwrite):
-        raise InvalidInputError(f"{out} already exists; resume it (resume=True, --resume) or replace it "
-                                "(overwrite=True, --overwrite)")
-    done = completed_goals(out, columns) if existing and resume else {}
-    wanted = set(ids)
-    done = {k: v for k, v in done.items() if k in wanted}
-    tasks = [BatchTask(problem, g, task_seed(seed, g.id)) for g in goals if g.id not in done]
-
-    out.parent.mkdir(parents=True, exist_ok=True)
-    append = resume and out.is_file() and out.stat().st_size > 0
+    record = run_record(robot, problem.value.scene, settings, seed)
+    output = _Output(out)  # locked from here until the run ends
+    ok = False
+    try:
+        done, tasks = _start_output(output, columns, record, goals, seed, problem, resume=resume,
+                                    overwrite=overwrite)
+        ok = True
+    finally:
+        if not ok:
+            output.close(failed=True)
     solved = sum(done.values())
     failed = len(done) - solved
     own = executor is None
     ex = Executor(workers=1) if own else executor
     start = time.perf_counter()
     try:
-        with out.open("a" if append else "w", newline="", encoding="utf-8") as fh:
-            writer = csv.writer(fh, lineterminator="\n")
-            if not append:
-                writer.writerow(columns)
-                fh.flush()
-            written: set[str] = set()
-            for task, solution in ex.map_unordered(solve_goal, tasks, desc="batch", unit="goal"):
-                if task.goal.id in written:  # each task is yielded once; never write a row twice
-                    continue
-                writer.writerow(["" if v is None else v for v in solution.cells()])
-                fh.flush()
-                written.add(task.goal.id)
-                solved += solution.success
-                failed += not solution.success
+        written: set[str] = set()
+        for task, solution in ex.map_unordered(solve_goal, tasks, desc="batch", unit="goal"):
+            if task.goal.id in written:  # each task is yielded once; never write a row twice
+                continue
+            output.write(_csv_line(solution.cells()))
+            written.add(task.goal.id)
+            solved += solution.success
+            failed += not solution.success
     finally:
+        output.close()
         if own:
             ex.close()
     return BatchResult(out, len(goals), len(done), len(tasks), solved, failed, ex.describe(),
                        time.perf_counter() - start)
+
+
+def _start_output(output: _Output, columns: list[str], record: dict[str, Any], goals: list[BatchGoal], seed: int,
+                  problem: Shared[BatchProblem], *, resume: bool, overwrite: bool) -> tuple[dict[str, bool], list]:
+    """Check the locked output, then make it ready to append to; the goals already done and the tasks left."""
+    out, meta = output.path, record_path(output.path)
+    data = output.read()
+    if data and not (resume or overwrite):
+        raise InvalidInputError(f"{out} already exists; resume it (resume=True, --resume) or replace it "
+                                "(overwrite=True, --overwrite)")
+    done: dict[str, bool] = {}
+    keep = 0
+    if data and resume:
+        done, keep = _completed(out, data, columns, goals)
+        if keep:  # rows to keep: they must answer this problem
+            try:
+                stored = json.loads(meta.read_text(encoding="utf-8"))
+            except FileNotFoundError:
+                raise _not_ours(out, f"has no record {meta.name} of the problem its rows answer (an older armswarm "
+                                     "wrote it, or the record was removed), so resuming cannot check them") from None
+            except (OSError, ValueError) as exc:
+                raise _not_ours(out, f"has an unreadable record {meta.name} ({exc})") from None
+            differences = record_differences(stored, record)
+            if differences:
+                raise _not_ours(out, "was solved for another problem (" + "; ".join(differences) + "); resume with "
+                                     "the same robot, scene, seed and settings")
+    elif not overwrite and meta.exists():
+        try:
+            ours = json.loads(meta.read_text(encoding="utf-8")).get("format") == RECORD_FORMAT
+        except (OSError, ValueError, AttributeError):
+            ours = False
+        if not ours:
+            raise _not_ours(meta, "is in the way of this batch's record and was not written by armswarm batch")
+    wanted = {g.id for g in goals}
+    done = {k: v for k, v in done.items() if k in wanted}
+    if keep:
+        os.ftruncate(output.fd, keep)  # drop a line cut mid-write, so appending starts on a clean line
+    else:
+        os.ftruncate(output.fd, 0)
+        _write_record(meta, record)
+        output.write(_csv_line(columns))
+    os.lseek(output.fd, 0, os.SEEK_END)
+    tasks = [BatchTask(problem, g, task_seed(seed, g.id)) for g in goals if g.id not in done]
+    return done, tasks
+
+
+def _write_record(meta: Path, record: dict[str, Any]) -> None:
+    """Write the run record (atomically: a reader sees the old one or the new one)."""
+    part = meta.with_name(meta.name + ".part")
+    try:
+        part.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+        os.replace(part, meta)
+    except OSError as exc:
+        part.unlink(missing_ok=True)
+        raise OutputError(f"cannot write the batch record {meta} ({exc.strerror or exc})") from None
+
+
+def check_distinct_paths(out: str | os.PathLike, goals_path: str | os.PathLike) -> None:
+    """Refuse an output that is the goals file itself (the same path, or the same file by another name)."""
+    out, goals_path = Path(out), Path(goals_path)
+    same = out.resolve() == goals_path.resolve()
+    if not same and out.exists() and goals_path.exists():
+        same = os.path.samefile(out, goals_path)
+    if same:
+        raise InvalidInputError(f"the output {out} is the goals file {goals_path}: writing solutions would destroy "
+                                "the goals; give another output file")

@@ -50,3 +50,7 @@ class SceneError(InvalidInputError):
 
 class SceneFileNotFoundError(SceneError, FileNotFoundError):
     """A scene or mesh file that does not exist."""
+
+
+class OutputError(ArmswarmError):
+    """An output file could not be written while the work ran (the disk full, say); what was written stays."""

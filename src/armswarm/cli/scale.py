@@ -106,8 +106,9 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
 
 # --------------------------------------------------------------------------- batch
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from ..batch import read_goals, run_batch
+    from ..batch import check_distinct_paths, read_goals, run_batch
 
+    check_distinct_paths(args.out, args.goals)
     settings = settings_from_args(args, path=args.path)
     goals = read_goals(args.goals)
     robot = robot_from_args(args)
