@@ -166,3 +166,62 @@ def test_dask_without_distributed_installed_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     with pytest.raises(InvalidInputError, match=r"pip install 'armswarm\[dask\]'"):
         Executor(workers=2, scheduler="local").start()
+
+
+def _descendants(pid):
+    """Every live process under ``pid`` (from /proc: pid -> parent pid)."""
+    parent = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = open(f"/proc/{entry}/stat").read()
+            except OSError:
+                continue
+            fields = stat[stat.rindex(")") + 2:].split()
+            if fields[0] != "Z":
+                parent[int(entry)] = int(fields[1])
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {c for c, p in parent.items() if p in frontier} - found
+        found |= frontier
+    return found
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc (Linux)")
+def test_kill_9_of_a_batch_leaves_no_worker_fork_server_or_resource_tracker(tmp_path):
+    import signal
+    import subprocess
+
+    goals = tmp_path / "g.csv"
+    goals.write_text("id,x,y\n" + "".join(f"g{k},{10 + (k % 20) * 1.5},{-15 + (k // 20) * 1.5}\n"
+                                          for k in range(2000)))
+    out = tmp_path / "o.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "armswarm", "batch", "--goals", str(goals), "--out", str(out),
+                             "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            if out.exists() and out.read_bytes().count(b"\n") > 3:  # workers are solving
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, "the batch ended before it could be killed"
+        helpers = _descendants(proc.pid)
+        assert len(helpers) >= 3  # the fork server, two workers (and the resource tracker)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(map(_alive, helpers)):
+        time.sleep(0.1)
+    left = [p for p in helpers if _alive(p)]
+    for p in left:  # do not leave them to the next test
+        os.kill(p, signal.SIGKILL)
+    assert not left, f"{len(left)} helper processes outlived their parent"

@@ -12,6 +12,8 @@ Backends (:class:`Executor`):
   (``concurrent.futures.ProcessPoolExecutor`` with the ``forkserver`` start method, so that no
   worker inherits the OpenMP threads of a parent that already ran collision checks). If a worker
   dies, the pool is rebuilt and the unfinished tasks are submitted again (up to ``retries`` times).
+  Workers exit as soon as the process that started them dies (kill -9 included); the fork server
+  and the resource tracker then exit too.
 * ``scheduler="local"``: a ``distributed.LocalCluster`` on this machine, ``workers`` single-threaded
   worker processes, each under a nanny that restarts it if it dies.
 * ``scheduler="tcp://host:8786"``: an existing Dask cluster (start one with ``dask scheduler`` and
@@ -41,9 +43,11 @@ import multiprocessing
 import os
 import pickle
 import reprlib
+import select
 import signal
 import sys
 import threading
+import time
 import uuid
 from collections import OrderedDict, deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -223,9 +227,38 @@ def _unwrap(out: Any) -> Any:
     return out
 
 
-def _init_pool_worker(counter: Any) -> None:
+def _exit_when_gone(pid: int) -> None:
+    """Exit this process (at once, mid-task) as soon as process ``pid`` ends, even by kill -9.
+
+    A pool worker is a child of the fork server, not of the process that uses the pool, and each
+    worker keeps the fork server and the resource tracker alive: without this, killing the parent
+    leaves them all running. A daemon thread waits on a pidfd of ``pid`` (Linux >= 5.3), else polls it.
+    """
+    def watch() -> None:
+        try:
+            fd = os.pidfd_open(pid)
+        except ProcessLookupError:
+            os._exit(1)
+        except (AttributeError, OSError):  # no pidfd here: poll
+            while True:
+                time.sleep(0.5)
+                try:
+                    os.kill(pid, 0)
+                except ProcessLookupError:
+                    os._exit(1)
+                except PermissionError:
+                    pass
+        select.select([fd], [], [])  # readable when the process has ended
+        os._exit(1)
+
+    threading.Thread(target=watch, name="armswarm-parent-watch", daemon=True).start()
+
+
+def _init_pool_worker(counter: Any, parent_pid: int | None = None) -> None:
     # Ctrl-C reaches the whole process group: let the parent handle it and stop the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent_pid is not None:
+        _exit_when_gone(parent_pid)
     with counter.get_lock():
         slot = counter.value
         counter.value += 1
@@ -374,7 +407,7 @@ class Executor:
     def _new_pool(self) -> ProcessPoolExecutor:
         ctx = _process_context()
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_init_pool_worker,
-                                   initargs=(ctx.Value("i", 0),))
+                                   initargs=(ctx.Value("i", 0), os.getpid()))
 
     def _start_dask(self) -> None:
         try:
