@@ -225,3 +225,55 @@ def test_kill_9_of_a_batch_leaves_no_worker_fork_server_or_resource_tracker(tmp_
     for p in left:  # do not leave them to the next test
         os.kill(p, signal.SIGKILL)
     assert not left, f"{len(left)} helper processes outlived their parent"
+
+
+def test_a_scheduler_that_accepts_and_never_answers_times_out():
+    pytest.importorskip("distributed")
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    accepted = []
+
+    def accept_and_stay_silent():
+        while True:
+            try:
+                accepted.append(server.accept()[0])
+            except OSError:
+                return
+
+    threading.Thread(target=accept_and_stay_silent, daemon=True).start()
+    start = time.perf_counter()
+    try:
+        with pytest.raises(SchedulerUnreachableError, match="accepted the connection but did not answer"):
+            Executor(scheduler=f"tcp://127.0.0.1:{server.getsockname()[1]}", connect_timeout_s=1.0).start()
+        assert time.perf_counter() - start < 8 and accepted  # it did connect, then gave up in time
+    finally:
+        server.close()
+        for conn in accepted:
+            conn.close()
+
+
+def test_a_scheduler_address_that_is_no_url_fails_without_a_traceback(tmp_path):
+    pytest.importorskip("distributed")
+    import subprocess
+
+    proc = subprocess.run([sys.executable, "-m", "armswarm", "sweep", "--scheduler", "not a url", "--runs", "1",
+                           "--no-plot", "--out", str(tmp_path / "s.csv")], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "cannot reach the Dask scheduler at 'not a url'" in proc.stderr
+    assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_a_real_scheduler_address_passes_the_probe():
+    pytest.importorskip("distributed")
+    import logging
+
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None,
+                      silence_logs=logging.ERROR) as cluster:
+        with Executor(scheduler=cluster.scheduler_address, connect_timeout_s=10, progress=False) as ex:
+            assert ex.map(abs, [-1, -2, 3]) == [1, 2, 3]

@@ -275,6 +275,52 @@ def _process_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("spawn")  # pragma: no cover - Windows
 
 
+def _probe_scheduler(address: str, timeout_s: float) -> None:
+    """Ask the Dask scheduler at ``address`` who it is, within ``timeout_s`` in all.
+
+    ``distributed.Client`` waits forever on a server that accepts the connection and never
+    answers (its timeout covers the TCP connect only), and an address it cannot parse leaves a
+    half-built client that prints a traceback when collected; this probe, on its own event loop
+    in a thread of its own, fails cleanly first.
+
+    Raises:
+        SchedulerUnreachableError: no valid address, no connection, or no answer in time.
+    """
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+    from concurrent.futures import TimeoutError as FutureTimeout
+
+    from distributed.comm import connect
+
+    async def identity() -> Any:
+        comm = await connect(address, timeout=timeout_s)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    async def bounded() -> Any:
+        return await asyncio.wait_for(identity(), timeout_s)
+
+    def unreachable(why: str) -> SchedulerUnreachableError:
+        return SchedulerUnreachableError(
+            f"cannot reach the Dask scheduler at {address!r} within {timeout_s:g} s ({why}); start one with "
+            "`dask scheduler` and `dask worker <address>`, or use scheduler 'local'")
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="armswarm-dask-probe")
+    try:
+        reply = pool.submit(asyncio.run, bounded()).result(timeout_s + 5)
+    except (asyncio.TimeoutError, FutureTimeout):
+        raise unreachable("it accepted the connection but did not answer") from None
+    except (OSError, ValueError, TypeError) as exc:
+        raise unreachable(str(exc) or type(exc).__name__) from None
+    finally:
+        pool.shutdown(wait=False)
+    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+        raise unreachable(f"what answered is not a Dask scheduler: {reprlib.repr(reply)}")
+
+
 def _check_workers(workers: Any) -> int | None:
     return checks.count(workers, "workers", none_ok=True)  # None: every core
 
@@ -421,6 +467,7 @@ class Executor:
             self._client = Client(self._cluster, set_as_default=False)
             return
         address = self.scheduler.strip()
+        _probe_scheduler(address, self.connect_timeout_s)
         try:
             self._client = Client(address, timeout=self.connect_timeout_s, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
