@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 import os
 import signal
 import subprocess
@@ -32,10 +33,9 @@ def read_rows(path):
 
 
 def without_time(rows):
-    """Rows by id without the wall time; clearance to 12 digits (Robot.clearance can differ in the last
-    bit with the process's query history: coal's GJK warm start, see the report)."""
-    return sorted(({k: f"{float(v):.12g}" if k == "clearance" else v for k, v in r.items() if k != "time_s"}
-                   for r in rows), key=lambda r: r["id"])
+    """Rows by id without the wall time, every other cell as written (the clearance column is rounded by
+    the batch, so that it is the same whatever the process's query history)."""
+    return sorted(({k: v for k, v in r.items() if k != "time_s"} for r in rows), key=lambda r: r["id"])
 
 
 @pytest.fixture(scope="module")
@@ -186,3 +186,13 @@ def test_batch_command_summary_exit_codes_and_path_option(tmp_path, capsys):
     with pytest.raises(SystemExit) as info:  # argparse: --resume and --overwrite exclude each other
         main(["batch", "--goals", str(goals), "--out", str(out), "--resume", "--overwrite"])
     assert info.value.code == 2
+
+
+def test_the_clearance_column_is_rounded_to_a_millionth_of_the_reach(full_run, planar5, scene):
+    from armswarm.batch import round_clearance
+
+    for r in read_rows(full_run[0]):  # reach 50: 5e-5 units, so 5 decimals
+        q = [float(r[f"q{i}"]) for i in range(5)]
+        assert r["clearance"] == repr(round(float(planar5.clearance(q, scene)), 5))
+    assert round_clearance(1.2345678901234567, 1.0) == 1.234568 and round_clearance(math.inf, 50.0) == math.inf
+    assert repr(round_clearance(-1e-9, 50.0)) == "0.0"

@@ -35,7 +35,6 @@ def test_an_honest_failure_exits_1(capsys):
 
 
 @pytest.mark.parametrize("args", [
-    ["plan", "--goal", "1", "nan"],
     ["plan", "--goal", "1", "2", "--scene", "moon"],
     ["plan", "--goal", "1", "2", "--robot", "r2d2"],
     ["plan", "--goal", "1", "2", "--robot", "missing.urdf"],
@@ -50,6 +49,8 @@ def test_argparse_errors_exit_2():
     assert out.returncode == 2 and "invalid choice" in out.stderr
     out = run_cli("plan", "--swarm-tol", "coarse", "--goal", "1", "2")
     assert out.returncode == 2 and "expected auto, tol or a number > 0, got 'coarse'" in out.stderr
+    out = run_cli("plan", "--goal", "1", "nan")
+    assert out.returncode == 2 and "argument --goal: expected a finite number, got 'nan'" in out.stderr
 
 
 def test_swarm_tol_tol_makes_the_swarm_meet_the_tolerance_alone(capsys):
@@ -138,3 +139,18 @@ def test_bench_ik_runs_the_clutter_benchmark_and_writes_its_outputs(tmp_path, ca
     assert "kinova, pose goals, 2 targets per family" in text and "| all | armswarm | 4 |" in text
     for name in ("ik_kinova_pose.csv", "ik_kinova_pose_summary.md", "ik_kinova_pose_summary.png"):
         assert (out / name).stat().st_size > 0
+
+
+def test_plan_json_never_writes_infinity(tmp_path, capsys):
+    from armswarm.urdf import planar_urdf
+
+    urdf = tmp_path / "one.urdf"  # one link: no self-collision pair, and no obstacle: infinite clearance
+    urdf.write_text(planar_urdf([10.0]))
+    assert main(["plan", "--robot", str(urdf), "--goal", "0", "10", "--seed", "0", "--json"]) == 0
+
+    def no_constant(name):
+        raise AssertionError(f"{name} is not JSON")
+
+    data = json.loads(capsys.readouterr().out, parse_constant=no_constant)
+    assert data["success"] and data["clearance"] is None
+    assert "no obstacle and no self-collision pair" in data["null_because"]["clearance"]

@@ -333,3 +333,18 @@ def test_a_capsule_deep_in_a_box_is_a_collision_for_every_query():
     assert world.in_collision(q) and world.collides(q)
     assert world.any_in_collision(q[None]) and kinova.in_collision(q, scene)
     assert kinova.clearance(q, scene) < -0.1
+
+
+def test_a_one_joint_arm_plans():
+    robot = aw.Robot.planar([10.0])
+    assert robot.is_planar and robot.tip_jacobian([0.3]).shape == (6, 1)
+    result = aw.plan(robot, (0.0, 10.0), seed=0)
+    assert result.success and abs(result.q[0] - np.pi / 2) < 1e-6  # the only configuration that reaches it
+    assert not aw.plan(robot, (3.0, 0.0), seed=0, max_iter=20).success  # inside the reach, off the circle
+
+
+def test_planar_robot_names_are_escaped_in_the_urdf():
+    name = 'arm" /><link name="evil"/><robot name="x & <y>'
+    robot = aw.Robot.planar([10.0, 10.0], name=name)
+    assert robot.name == name and robot.nq == 2
+    assert "evil" not in [f.name for f in robot.model.frames]

@@ -201,3 +201,19 @@ def test_a_rotated_rectangle_becomes_a_box_that_collides_like_the_2d_rectangle(r
         assert hit == arm_hits_polygons(points, [corners]), q
         checked += 1
     assert checked > 1400 and 0.05 < ours.mean() < 0.95
+
+
+@pytest.mark.parametrize("suffix", [".toml", ".json"])
+def test_scene_files_round_trip_any_text(tmp_path, suffix):
+    name = "shelf \U0001f600 \u00e4 \"quoted\" back\\slash tab\t del\x7f"
+    scene = aw.Scene((aw.Box((1, 1, 1), (30, 0, 0), name="box \U0001f4e6"),), name=name)
+    back = aw.Scene.from_file(scene.to_file(tmp_path / f"s{suffix}"))
+    assert back.name == name and back.obstacles[0].name == "box \U0001f4e6" and back == scene
+
+
+def test_far_boxes_do_not_collide_and_absurd_coordinates_are_refused():
+    robot = aw.load_robot("planar5")
+    far = aw.Scene((aw.Box((1, 1, 1), (aw.scene.MAX_COORDINATE - 1, 0, 0)),))
+    assert not robot.in_collision(np.zeros(5), far)
+    with pytest.raises(aw.SceneError, match=r"within \+-1e\+06"):
+        aw.Box((1, 1, 1), (1e300, 0, 0))

@@ -13,8 +13,8 @@ Solutions CSV (one row per goal, in the order the goals finish; sort by ``id`` i
 ``q0..q{nq-1}`` is the goal configuration (rad, or the length unit for prismatic joints), also
 for a failed goal (its best try); ``error`` the tip's distance to the goal after the polish,
 ``clearance`` the configuration's minimum signed distance to obstacles and itself (``inf`` with
-no obstacle); ``time_s`` the plan's wall time [s]; ``seed`` the plan's seed. With ``path=True``
-(``--path``) ``success`` also requires a certified collision-free path from the start
+no obstacle), rounded to a millionth of the reach (:func:`round_clearance`: the same on every backend);
+``time_s`` the plan's wall time [s]; ``seed`` the plan's seed. With ``path=True`` (``--path``) ``success`` also requires a certified collision-free path from the start
 configuration, and ``path_waypoints`` / ``duration_s`` describe it; the default is no path
 (``path=False``: goal configurations only, several times faster), and those columns are empty.
 Floats are written with Python's ``repr``, so they read back exactly.
@@ -40,12 +40,14 @@ import csv
 import hashlib
 import io
 import json
+import math
 import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
 
 try:
     import fcntl
@@ -88,8 +90,14 @@ def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
     path = Path(path)
     if not path.is_file():
         raise GoalsFileNotFoundError(f"goals file not found: {path}")
-    with path.open(newline="", encoding="utf-8-sig") as fh:
-        rows = list(csv.reader(fh))
+    try:
+        text = path.read_bytes().decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError(f"{path} is not valid UTF-8 text (byte {exc.start})") from None
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:  # e.g. a field over csv.field_size_limit() (128 KB)
+        raise InvalidInputError(f"{path} cannot be read as a goals CSV: {exc}") from None
     if not rows:
         raise InvalidInputError(f"{path} is empty; it needs a header with x, y (and optionally z, id)")
     header = [h.strip().lower() for h in rows[0]]
@@ -171,11 +179,28 @@ class Solution:
         return [self.id, *self.position, *self.values]
 
 
+#: The clearance column is rounded to about this fraction of the robot's reach. Robot.clearance of one
+#: configuration differs by ~1e-9 of its value between processes (we measured it depending on which
+#: collision worlds the process built before, with the same geometry, placements and requests), so
+#: unrounded rows would differ between backends; at a millionth of the reach (1e-5 units for the paper's
+#: arm, 1 um for a Panda) two processes round to different values about once in 10^5 rows.
+CLEARANCE_RESOLUTION_PER_REACH = 1e-6
+
+
+def round_clearance(value: float, reach: float) -> float:
+    """``value`` rounded to the decimal place of ``CLEARANCE_RESOLUTION_PER_REACH * reach`` (inf stays inf)."""
+    if not (math.isfinite(value) and reach > 0):
+        return value
+    decimals = math.ceil(-math.log10(CLEARANCE_RESOLUTION_PER_REACH * reach))
+    return round(value, decimals) + 0.0  # + 0.0: no "-0.0"
+
+
 def solve_goal(task: BatchTask) -> Solution:
     """Solve one goal (module-level, so worker processes can import it)."""
     p = task.problem.value
     row = plan(p.robot, task.goal.position, p.scene, seed=task.seed, settings=p.settings).row()
     q = [row[f"q{i}"] for i in range(p.robot.nq)]
+    row["clearance"] = round_clearance(row["clearance"], p.robot.reach)
     return Solution(task.goal.id, task.goal.position, (*(row[k] for k in _BEFORE_Q), *q, *(row[k] for k in _AFTER_Q)))
 
 

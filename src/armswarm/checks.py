@@ -26,14 +26,56 @@ def is_real(value: Any) -> bool:
     return not _is_bool(value) and isinstance(value, (Real, np.floating, np.integer))
 
 
-def count(value: Any, what: str, minimum: int = 1, *, none_ok: bool = False) -> int | None:
-    """``value`` as an int when it is a whole number >= ``minimum`` (not a bool); None passes with ``none_ok``."""
+def count(value: Any, what: str, minimum: int = 1, *, none_ok: bool = False, maximum: int | None = None,
+          why: str = "") -> int | None:
+    """``value`` as an int when it is a whole number >= ``minimum`` (and <= ``maximum``; ``why`` says why
+    there is one), not a bool; None passes with ``none_ok``."""
     if value is None and none_ok:
         return None
     if _is_bool(value) or not isinstance(value, (Integral, np.integer)) or value < minimum:
         extra = " or None" if none_ok else ""
         raise InvalidInputError(f"{what} must be an integer >= {minimum}{extra}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise InvalidInputError(f"{what} must be at most {maximum:,}{why}, got {value:,}")
     return int(value)
+
+
+def short_repr(value: Any, limit: int = 200) -> str:
+    """``repr(value)``, cut to about ``limit`` characters for a message (a 128 KB field stays readable)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit - 40]}... ({len(text):,} characters)"
+
+
+def _holds_bool(value: list | tuple) -> bool:
+    return any(_is_bool(v) or (isinstance(v, (list, tuple)) and _holds_bool(v)) for v in value)
+
+
+def real_array(value: Any, what: str, expected: str, *, finite: bool = True,
+               error: type[InvalidInputError] = InvalidInputError) -> np.ndarray:
+    """``value`` (numbers, or nested lists of them) as a float array; else ``error`` saying that ``what``
+    must be ``expected``. Strings, None, dicts, bools, ragged lists and numbers beyond float range are
+    refused, never converted (``np.asarray`` would turn None into NaN and "1" into 1.0)."""
+    def refuse() -> InvalidInputError:
+        return error(f"{what} must be {expected}, got {short_repr(value)}")
+
+    if isinstance(value, (list, tuple)) and _holds_bool(value):  # numpy would read True as 1.0
+        raise refuse()
+    try:
+        raw = np.asarray(value)
+    except (ValueError, TypeError):  # ragged
+        raise refuse() from None
+    if raw.dtype.kind == "O":
+        if not all(is_real(v) for v in raw.flat):
+            raise refuse()
+    elif raw.dtype.kind not in "iuf":
+        raise refuse()
+    try:
+        arr = raw.astype(float)
+    except (OverflowError, ValueError, TypeError):
+        raise refuse() from None
+    if finite and not np.all(np.isfinite(arr)):
+        raise refuse()
+    return arr
 
 
 def positive(value: Any, what: str, unit: str = "number", *, none_ok: bool = False) -> float | None:

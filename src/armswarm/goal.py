@@ -23,6 +23,9 @@ TOL_PER_REACH = 1.0 / 500.0
 DEFAULT_ROT_TOL = 0.01
 
 
+_GOAL_FORMS = "a position (x, y) with z = 0 or (x, y, z), a 4x4 homogeneous matrix or a pin.SE3"
+
+
 def default_tol(reach: float) -> float:
     """The default position tolerance for an arm of this reach: reach / 500 (0.1 for the paper's arm,
     2.2 mm for a 1.1 m Panda)."""
@@ -71,18 +74,16 @@ class Goal:
         if isinstance(goal, pin.SE3):
             # C order, as for a matrix input: the same goal must give bit-identical sums downstream
             position, rotation = np.array(goal.translation, order="C"), np.array(goal.rotation, order="C")
-        elif np.shape(goal) == (4, 4):
-            m = np.asarray(goal, dtype=float)
-            if not np.all(np.isfinite(m)) or not np.allclose(m[3], [0, 0, 0, 1]):
-                raise InvalidInputError(f"a 4x4 goal must be a finite homogeneous transform, got {m.tolist()}")
-            position, rotation = np.array(m[:3, 3], order="C"), np.array(m[:3, :3], order="C")
         else:
-            arr = np.asarray(goal, dtype=float).reshape(-1) if np.ndim(goal) <= 1 else None
-            if arr is None or arr.shape not in ((2,), (3,)):
-                raise InvalidInputError(
-                    "goal must be a position (x, y) with z = 0 or (x, y, z), a 4x4 homogeneous matrix or a pin.SE3, "
-                    f"got {goal!r}")
-            position = np.append(arr, 0.0) if arr.shape == (2,) else arr
+            given = checks.real_array(goal, "goal", _GOAL_FORMS, finite=False)
+            if given.shape == (4, 4):
+                if not np.all(np.isfinite(given)) or not np.allclose(given[3], [0, 0, 0, 1]):
+                    raise InvalidInputError(f"a 4x4 goal must be a finite homogeneous transform, got {given.tolist()}")
+                position, rotation = np.array(given[:3, 3], order="C"), np.array(given[:3, :3], order="C")
+            elif given.shape in ((2,), (3,)):
+                position = np.append(given, 0.0) if given.shape == (2,) else given
+            else:
+                raise InvalidInputError(f"goal must be {_GOAL_FORMS}, got {checks.short_repr(goal)}")
         if not np.all(np.isfinite(position)):
             raise InvalidInputError(f"goal must be finite, got {position.tolist()}")
         if rotation is not None and (not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6)

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from . import checks
 from .collision import CollisionWorld
 from .errors import InvalidInputError
 from .goal import Goal
@@ -80,8 +81,9 @@ def parse_start(robot: Robot, start: Any) -> np.ndarray:
     """``start`` as (nq,) inside the limits; None is the zero configuration clipped to the limits."""
     if start is None:
         return np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
-    arr = np.asarray(start, dtype=float)
-    if arr.shape != (robot.nq,) or not np.all(np.isfinite(arr)):
+    expected = f"{robot.nq} finite joint values for {robot.name!r}"
+    arr = checks.real_array(start, "start", expected)
+    if arr.shape != (robot.nq,):
         raise InvalidInputError(f"start must be {robot.nq} finite joint values for {robot.name!r}, got {start!r}")
     outside = np.flatnonzero((arr < robot.lower) | (arr > robot.upper))
     if len(outside):
@@ -120,6 +122,9 @@ def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, star
     """
     robot = as_robot(robot)
     settings = PlanSettings.from_options(settings, **options)
+    if not robot.reach > 0:
+        raise InvalidInputError(f"robot {robot.name!r} cannot move its tip {robot.tip!r} (reach 0: no joint between "
+                                "the base and the tip moves it); choose a tip further along the chain")
     target = Goal.parse(goal, reach=robot.reach, tol=settings.tol, rot_tol=settings.rot_tol)
     scene = as_scene(obstacles)
     band = settings.singularity_band_deg

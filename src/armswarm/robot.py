@@ -159,7 +159,11 @@ class Robot:
         path = Path(path)
         if not path.is_file():
             raise RobotFileNotFoundError(f"URDF file not found: {path}")
-        return cls(path.read_text(), tip=tip, package_dirs=package_dirs, srdf=srdf,
+        try:
+            text = path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise RobotModelError(f"URDF file {path} is not valid UTF-8 text (byte {exc.start})") from None
+        return cls(text, tip=tip, package_dirs=package_dirs, srdf=srdf,
                    locked_joints=locked_joints, source=str(path), urdf_path=path)
 
     @classmethod
@@ -377,7 +381,7 @@ class Robot:
         arr, _ = self.as_batch(q, "q")
         qp = self.to_pinocchio(arr)[0]
         J = pin.computeFrameJacobian(self.model, self._data, qp, self.tip_frame_id, pin.LOCAL_WORLD_ALIGNED)
-        return np.array(J)
+        return np.array(J).reshape(6, self.model.nv)  # eigenpy gives a 6x1 matrix as shape (6,)
 
     def pose_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Unchecked, for inner loops: the tip's (rotation (3, 3), position (3,), Jacobian (6, nq), linear
@@ -385,8 +389,8 @@ class Robot:
         model, data, fid = self.model, self._data, self.tip_frame_id
         pin.computeJointJacobians(model, data, q if not self._unbounded else self.to_pinocchio(q[None, :])[0])
         placement = pin.updateFramePlacement(model, data, fid)
-        return placement.rotation, placement.translation, pin.getFrameJacobian(model, data, fid,
-                                                                               pin.LOCAL_WORLD_ALIGNED)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        return placement.rotation, placement.translation, J if J.ndim == 2 else J[:, None]  # nq = 1: (6,)
 
     def _frame_id(self, frame: str) -> int:
         """Frame id by name; a link (BODY frame) wins when a joint has the same name."""

@@ -13,6 +13,8 @@ Scene files (TOML or JSON) hold a ``name`` and a list of ``obstacles`` tables, e
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import json
 import math
 from collections.abc import Iterable, Iterator
@@ -24,6 +26,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from . import checks
 from .errors import SceneError, SceneFileNotFoundError, UnknownChoiceError
 
 try:  # Python >= 3.11
@@ -36,18 +39,40 @@ Mat3 = tuple[Vec3, Vec3, Vec3]
 _IDENTITY: Mat3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
+#: The largest coordinate or length a scene may hold, in the robot's length unit: far beyond any arm's
+#: reach, and small enough that coal's distances keep their precision (at 1e300 a far box "collides").
+MAX_COORDINATE = 1e6
+
+
+def _numbers(value: Any, what: str, expected: str) -> np.ndarray:
+    """``value`` as a float array within :data:`MAX_COORDINATE`; a SceneError naming ``what`` otherwise."""
+    arr = checks.real_array(value, what, expected, error=SceneError)
+    if np.any(np.abs(arr) > MAX_COORDINATE):
+        raise SceneError(f"{what} must be within +-{MAX_COORDINATE:g} (the robot's length unit), got {_short(value)}")
+    return arr
+
+
+_short = checks.short_repr
+
+
 def _vec3(value: Any, what: str) -> Vec3:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise SceneError(f"{what} must be 3 finite numbers, got {value!r}")
+    arr = _numbers(value, what, "3 finite numbers")
+    if arr.shape != (3,):
+        raise SceneError(f"{what} must be 3 finite numbers, got {_short(value)}")
     return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+def _name(value: Any) -> str:
+    if not isinstance(value, str):
+        raise SceneError(f"an obstacle name must be a string, got {_short(value)}")
+    return value
 
 
 def _rotation(value: Any) -> Mat3:
     """A rotation given as None, roll-pitch-yaw (3,) in rad, or a 3x3 matrix -> 3x3 tuple."""
     if value is None:
         return _IDENTITY
-    arr = np.asarray(value, dtype=float)
+    arr = _numbers(value, "rotation", "roll-pitch-yaw (3 angles, rad) or a 3x3 matrix")
     if arr.shape == (3,):
         arr = pin.rpy.rpyToMatrix(*arr)
     if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
@@ -58,8 +83,11 @@ def _rotation(value: Any) -> Mat3:
 
 
 def _positive(value: Any, what: str) -> float:
-    x = float(value)
-    if not math.isfinite(x) or x <= 0:
+    arr = _numbers(value, what, "a finite number > 0")
+    if arr.shape != ():
+        raise SceneError(f"{what} must be a finite number > 0, got {_short(value)}")
+    x = float(arr)
+    if x <= 0:
         raise SceneError(f"{what} must be a finite number > 0, got {value!r}")
     return x
 
@@ -107,21 +135,43 @@ class Obstacle:
 
     @staticmethod
     def from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Obstacle:
-        """Build an obstacle from its scene-file table (``type`` plus that type's fields)."""
+        """Build an obstacle from its scene-file table (``type`` plus that type's fields).
+
+        Every field must be one the type knows (a misspelt one gets a suggestion) and the required
+        ones must be there: ``center`` for every type but ``prism`` (whose ``vertices`` are in the
+        plane), ``size`` for a box, ``radius`` (and a capsule's ``length``), ``path`` for a mesh.
+        """
+        if not isinstance(data, dict):
+            raise SceneError(f"each obstacle is a table with a 'type' and that type's fields, got {_short(data)}")
         data = dict(data)
         kind = data.pop("type", None)
         types = {cls.kind: cls for cls in (Box, Prism, Sphere, Capsule, Mesh)}
-        if kind not in types:
+        if not isinstance(kind, str) or kind not in types:
             raise UnknownChoiceError("obstacle type", kind, types)
-        if kind == "mesh" and base_dir is not None and "path" in data:
+        cls = types[kind]
+        fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+        if kind == "prism":
+            fields["vertices"] = fields.pop("vertices_xy")
+        known = sorted(fields)
+        for key in data:
+            if key not in fields:
+                close = difflib.get_close_matches(str(key), known, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise SceneError(f"a {kind} obstacle has no field {key!r}{hint} (its fields: type, "
+                                 f"{', '.join(known)})")
+        required = [name for name, f in fields.items()
+                    if name == "center" or (f.default is dataclasses.MISSING
+                                            and f.default_factory is dataclasses.MISSING)]
+        missing = [name for name in required if name not in data]
+        if missing:
+            raise SceneError(f"a {kind} obstacle needs {' and '.join(map(repr, missing))} (got "
+                             f"{', '.join(map(repr, ['type', *data]))})")
+        if kind == "mesh" and base_dir is not None and isinstance(data["path"], str):
             path = Path(data["path"])
             data["path"] = str(path if path.is_absolute() else base_dir / path)
-        if kind == "prism" and "vertices" in data:
+        if kind == "prism":
             data["vertices_xy"] = data.pop("vertices")
-        try:
-            return types[kind](**data)
-        except TypeError as exc:
-            raise SceneError(f"bad fields for a {kind} obstacle {data!r}: {exc}") from None
+        return cls(**data)
 
 
 def _placement(center: Vec3, rotation: Mat3) -> pin.SE3:
@@ -154,6 +204,7 @@ class Box(Obstacle):
         object.__setattr__(self, "size", size)
         object.__setattr__(self, "center", _vec3(self.center, "Box center"))
         object.__setattr__(self, "rotation", _rotation(self.rotation))
+        object.__setattr__(self, "name", _name(self.name))
 
     def _build_pieces(self) -> list[Piece]:
         return [(coal.Box(np.array(self.size)), _placement(self.center, self.rotation))]
@@ -175,6 +226,7 @@ class Sphere(Obstacle):
     def __post_init__(self) -> None:
         object.__setattr__(self, "radius", _positive(self.radius, "Sphere radius"))
         object.__setattr__(self, "center", _vec3(self.center, "Sphere center"))
+        object.__setattr__(self, "name", _name(self.name))
 
     def _build_pieces(self) -> list[Piece]:
         return [(coal.Sphere(self.radius), _placement(self.center, _IDENTITY))]
@@ -199,6 +251,7 @@ class Capsule(Obstacle):
         object.__setattr__(self, "length", _positive(self.length, "Capsule length"))
         object.__setattr__(self, "center", _vec3(self.center, "Capsule center"))
         object.__setattr__(self, "rotation", _rotation(self.rotation))
+        object.__setattr__(self, "name", _name(self.name))
 
     def _build_pieces(self) -> list[Piece]:
         return [(coal.Capsule(self.radius, self.length), _placement(self.center, self.rotation))]
@@ -223,18 +276,41 @@ def _drop_collinear(poly: np.ndarray, tol: float) -> np.ndarray:
     return poly[keep]
 
 
-def _segments_cross(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> bool:
+def _segments_meet(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray, tol: float) -> bool:
+    """True when the closed segments p1-p2 and q1-q2 share a point (crossing, touching or overlapping);
+    ``tol`` is the tolerance of the cross products (an area)."""
     d1, d2 = _cross(q1, q2, p1), _cross(q1, q2, p2)
     d3, d4 = _cross(p1, p2, q1), _cross(p1, p2, q2)
-    return d1 * d2 < 0 and d3 * d4 < 0
+    if ((d1 > tol and d2 < -tol) or (d1 < -tol and d2 > tol)) and ((d3 > tol and d4 < -tol) or (d3 < -tol and d4 > tol)):
+        return True
+
+    def on(a: np.ndarray, b: np.ndarray, p: np.ndarray, d: float) -> bool:  # p on segment a-b
+        return abs(d) <= tol and bool(np.all(p >= np.minimum(a, b) - 1e-12 * np.abs(b - a).max())
+                                      & np.all(p <= np.maximum(a, b) + 1e-12 * np.abs(b - a).max()))
+
+    return on(q1, q2, p1, d1) or on(q1, q2, p2, d2) or on(p1, p2, q1, d3) or on(p1, p2, q2, d4)
 
 
 def _self_intersecting(poly: np.ndarray) -> bool:
-    """True when two non-adjacent edges of the closed polygon cross."""
+    """True when the closed polygon is not simple: two non-adjacent edges meet (a figure 8, a vertex used
+    twice), or two adjacent edges fold back onto each other (a zero-width spike)."""
     n = len(poly)
+    scale = float(np.ptp(poly, axis=0).max()) if n else 0.0
+    tol = 1e-12 * scale ** 2
+    for i in range(n):  # adjacent edges a-b, b-c: a spike when they are collinear and point back
+        a, b, c = poly[i - 1], poly[i], poly[(i + 1) % n]
+        if abs(_cross(a, b, c)) <= tol and float(np.dot(a - b, c - b)) > 0:
+            return True
     edges = [(poly[i], poly[(i + 1) % n]) for i in range(n)]
-    return any(_segments_cross(*edges[i], *edges[j])
+    return any(_segments_meet(*edges[i], *edges[j], tol)
                for i in range(n) for j in range(i + 2, n) if not (i == 0 and j == n - 1))
+
+
+def _scalar(value: Any, what: str) -> float:
+    arr = _numbers(value, what, "a finite number")
+    if arr.shape != ():
+        raise SceneError(f"{what} must be a finite number, got {_short(value)}")
+    return float(arr)
 
 
 def _ear_clip(poly: np.ndarray) -> list[np.ndarray]:
@@ -296,27 +372,30 @@ class Prism(Obstacle):
     rotation: ClassVar[Mat3] = _IDENTITY
 
     def __post_init__(self) -> None:
-        poly = np.asarray(self.vertices_xy, dtype=float)
-        if poly.ndim != 2 or poly.shape[1] != 2 or not np.all(np.isfinite(poly)):
-            raise SceneError(f"Prism vertices must be a list of finite (x, y) pairs, got {self.vertices_xy!r}")
+        poly = _numbers(self.vertices_xy, "Prism vertices", "a list of finite (x, y) pairs")
+        if poly.ndim != 2 or poly.shape[1] != 2:
+            raise SceneError(f"Prism vertices must be a list of finite (x, y) pairs, got {_short(self.vertices_xy)}")
         if len(poly) > 1 and np.allclose(poly[0], poly[-1]):
             poly = poly[:-1]  # a closed ring, as the paper writes its obstacles
+        if len(poly) > 1:  # a vertex repeated at once is one vertex
+            poly = poly[np.any(poly != np.roll(poly, 1, axis=0), axis=1)]
         diameter = float(np.ptp(poly, axis=0).max()) if len(poly) else 0.0
         if len(np.unique(poly, axis=0)) < 3 or abs(_polygon_area2(poly)) <= 1e-12 * max(diameter, 1.0) ** 2:
             raise SceneError(
                 f"Prism needs at least 3 distinct, non-collinear vertices (a polygon with area), got {poly.tolist()}"
             )
         if _self_intersecting(poly):
-            raise SceneError(f"Prism polygon is self-intersecting; give a simple polygon (no crossing edges): "
-                             f"{poly.tolist()}")
+            raise SceneError(f"Prism polygon is self-intersecting (edges cross, touch or fold back on themselves); give "
+                             f"a simple polygon: {_short(poly.tolist())}")
         half = 10.0 * diameter
-        z_min = -half if self.z_min is None else float(self.z_min)
-        z_max = half if self.z_max is None else float(self.z_max)
+        z_min = -half if self.z_min is None else _scalar(self.z_min, "Prism z_min")
+        z_max = half if self.z_max is None else _scalar(self.z_max, "Prism z_max")
         if not (math.isfinite(z_min) and math.isfinite(z_max) and z_min < z_max):
             raise SceneError(f"Prism needs finite z_min < z_max, got z_min={z_min}, z_max={z_max}")
         object.__setattr__(self, "vertices_xy", tuple((float(x), float(y)) for x, y in poly))
         object.__setattr__(self, "z_min", z_min)
         object.__setattr__(self, "z_max", z_max)
+        object.__setattr__(self, "name", _name(self.name))
 
     @property
     def is_convex(self) -> bool:
@@ -371,6 +450,8 @@ class Mesh(Obstacle):
     kind: ClassVar[str] = "mesh"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.path, (str, Path)):
+            raise SceneError(f"Mesh path must be a file name, got {_short(self.path)}")
         path = Path(self.path).expanduser()
         if not path.is_file():
             raise SceneFileNotFoundError(f"Mesh file not found: {path}")
@@ -384,6 +465,7 @@ class Mesh(Obstacle):
         object.__setattr__(self, "scale", scale)
         object.__setattr__(self, "center", _vec3(self.center, "Mesh center"))
         object.__setattr__(self, "rotation", _rotation(self.rotation))
+        object.__setattr__(self, "name", _name(self.name))
 
     def _build_pieces(self) -> list[Piece]:
         try:
@@ -397,6 +479,9 @@ class Mesh(Obstacle):
 
 
 ObstacleLike = Union["Scene", Obstacle, Iterable[Obstacle], None]
+_SCENE_KEYS = ("name", "obstacles", "region")
+#: Scene files larger than this are refused (a 10 MB file already holds ~130,000 boxes).
+MAX_SCENE_FILE_BYTES = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -460,6 +545,14 @@ class Scene:
             if not isinstance(ob, Obstacle):
                 raise SceneError(f"a Scene holds obstacles (Box, Prism, Sphere, Capsule, Mesh), got {ob!r}")
         object.__setattr__(self, "obstacles", obstacles)
+        if not isinstance(self.name, str):
+            raise SceneError(f"a scene name must be a string, got {_short(self.name)}")
+        seen: dict[str, int] = {}
+        for i, label in enumerate(self.obstacle_names()):
+            if label in seen:  # one name, one obstacle: in messages, in the HTML page
+                raise SceneError(f"obstacles {seen[label]} and {i} are both named {label!r}; give each obstacle "
+                                 "its own name (an unnamed one is called <type><index>)")
+            seen[label] = i
         if self.region is not None:
             object.__setattr__(self, "region", Region.from_dict(self.region))
         object.__setattr__(self, "_containing", {})  # point -> obstacles_containing(point)
@@ -521,12 +614,28 @@ class Scene:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], base_dir: Path | None = None) -> Scene:
+        """A scene from its file form: ``name``, ``obstacles`` (a list of tables) and ``region``, nothing else."""
+        if not isinstance(data, dict):
+            raise SceneError(f"a scene is a table with 'name', 'obstacles' and 'region', got {_short(data)}")
+        for key in data:
+            if key not in _SCENE_KEYS:
+                close = difflib.get_close_matches(str(key), _SCENE_KEYS, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise SceneError(f"a scene has no key {key!r}{hint} (its keys: {', '.join(_SCENE_KEYS)})")
         obstacles = data.get("obstacles", [])
         if not isinstance(obstacles, list):
             raise SceneError(f"scene 'obstacles' must be a list of tables, got {type(obstacles).__name__}")
+        name = data.get("name", "")
+        if not isinstance(name, str):
+            raise SceneError(f"a scene name must be a string, got {_short(name)}")
         region = data.get("region")
-        return cls(tuple(Obstacle.from_dict(ob, base_dir) for ob in obstacles), name=str(data.get("name", "")),
-                   region=None if region is None else Region.from_dict(region))
+        built = []
+        for i, ob in enumerate(obstacles):
+            try:
+                built.append(Obstacle.from_dict(ob, base_dir))
+            except SceneError as exc:
+                raise type(exc)(f"obstacle {i}: {exc}") from None
+        return cls(tuple(built), name=name, region=None if region is None else Region.from_dict(region))
 
     @classmethod
     def from_file(cls, path: str | Path) -> Scene:
@@ -535,18 +644,27 @@ class Scene:
         if not path.is_file():
             raise SceneFileNotFoundError(f"scene file not found: {path}")
         suffix = path.suffix.lower()
+        if suffix not in (".toml", ".json"):
+            raise SceneError(f"scene file {path} must end in .toml or .json, not {suffix or '(none)'}")
+        if path.stat().st_size > MAX_SCENE_FILE_BYTES:
+            raise SceneError(f"scene file {path} is {path.stat().st_size / 1e6:.0f} MB; the limit is "
+                             f"{MAX_SCENE_FILE_BYTES / 1e6:.0f} MB")
         try:
-            if suffix == ".toml":
-                data = tomllib.loads(path.read_text())
-            elif suffix == ".json":
-                data = json.loads(path.read_text())
-            else:
-                raise SceneError(f"scene file {path} must end in .toml or .json, not {suffix or '(none)'}")
+            text = path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise SceneError(f"scene file {path} is not valid UTF-8 text (byte {exc.start})") from None
+        try:
+            data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
         except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
             raise SceneError(f"cannot parse scene file {path}: {exc}") from None
+        except RecursionError:
+            raise SceneError(f"cannot parse scene file {path}: it is nested too deeply") from None
         if not isinstance(data, dict):
             raise SceneError(f"scene file {path} must hold a table with an 'obstacles' list")
-        scene = cls.from_dict(data, base_dir=path.parent)
+        try:
+            scene = cls.from_dict(data, base_dir=path.parent)
+        except SceneError as exc:
+            raise type(exc)(f"scene file {path}: {exc}") from None
         return scene if scene.name else Scene(scene.obstacles, name=path.stem, region=scene.region)
 
     def to_file(self, path: str | Path) -> Path:
@@ -554,9 +672,9 @@ class Scene:
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix == ".json":
-            path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+            path.write_text(json.dumps(self.to_dict(), indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
         elif suffix == ".toml":
-            path.write_text(_to_toml(self.to_dict()))
+            path.write_text(_to_toml(self.to_dict()), encoding="utf-8")
         else:
             raise SceneError(f"scene file {path} must end in .toml or .json, not {suffix or '(none)'}")
         return path
@@ -564,7 +682,9 @@ class Scene:
 
 def _toml_value(value: Any) -> str:
     if isinstance(value, str):
-        return json.dumps(value)  # a JSON string is a valid TOML basic string
+        # a JSON string is a TOML basic string, but for its \\uD83D surrogate escapes (TOML wants the
+        # characters themselves) and DEL (TOML wants it escaped)
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (list, tuple)):

@@ -7,6 +7,7 @@ parses and prints: each sub-command module turns its arguments into library call
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 
@@ -18,8 +19,30 @@ from .common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
 __all__ = ["EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "build_parser", "main"]
 
 
+class _UsageError(Exception):
+    """An argparse error, raised instead of printed so that :func:`main` reports it in one line."""
+
+    def __init__(self, prog: str, message: str):
+        super().__init__(message)
+        self.prog = prog
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors reach :func:`main` (sub-command parsers are of this class too)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise _UsageError(self.prog, message)
+
+
+def _report(message: str, *, as_json: bool, kind: str) -> None:
+    """One line on stderr; with ``--json`` also one JSON object on stdout, for programs reading it."""
+    print(f"armswarm: error: {message}" if not message.startswith("armswarm") else message, file=sys.stderr)
+    if as_json:
+        print(json.dumps({"error": message, "kind": kind, "exit_code": EXIT_BAD_INPUT}))
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="armswarm", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="armswarm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     plan_command.add_parser(sub)
     bench.add_parser(sub)
@@ -30,12 +53,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command of ``argv`` (default: ``sys.argv[1:]``); returns the exit code.
+
+    Bad input is one line on stderr (with ``--json`` also ``{"error": ..., "kind": ..., "exit_code": 2}``
+    on stdout): an argument argparse refuses raises ``SystemExit(2)`` after it, as argparse does; an
+    :class:`~armswarm.ArmswarmError` from the work returns 2.
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    as_json = "--json" in argv
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:
+        _report(f"{exc.prog}: error: {exc} (see {exc.prog} --help)", as_json=as_json, kind="UsageError")
+        raise SystemExit(EXIT_BAD_INPUT) from None
     try:
         return args.func(args)
     except ArmswarmError as exc:
-        print(f"armswarm: error: {exc}", file=sys.stderr)
+        _report(str(exc), as_json=getattr(args, "json", False), kind=type(exc).__name__)
         return EXIT_BAD_INPUT
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 from ..bench.ik import ALL_SYSTEMS, SYSTEMS
 from ..clutter import FAMILIES
 from ..optim import METHODS
-from .common import EXIT_OK, add_output_args, positive_int, show_progress
+from .common import EXIT_OK, add_output_args, positive_int, seed_int, show_progress
 
 
 def run_paper(args: argparse.Namespace) -> int:
@@ -55,8 +55,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     bp = b.add_parser("paper", help="regenerate the seed paper's Tables 3-5",
                       description="Five methods x three scenes x RUNS seeded runs, with the paper's numbers beside "
                                   "ours and scipy's vectorised DE as a peer.")
-    bp.add_argument("--runs", type=int, default=10)
-    bp.add_argument("--seed", type=int, default=0)
+    bp.add_argument("--runs", type=positive_int, default=10, help="seeded runs per method and scene (>= 1)")
+    bp.add_argument("--seed", type=seed_int, default=0)
     bp.add_argument("--methods", nargs="+", default=[*METHODS, "de-best"], choices=[*METHODS, "de-best"],
                     help="methods to run (de-best: DE with the best member as I_r1, not in the paper)")
     bp.add_argument("--no-peer", action="store_true", help="skip the scipy DE peer")
@@ -79,7 +79,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     bi.add_argument("--variants", type=int, default=5, help="seeded scene variants per family (0: canonical)")
     bi.add_argument("--tol", type=float, default=1e-3, help="position tolerance (m)")
     bi.add_argument("--rot-tol", type=float, default=0.01, help="orientation tolerance in pose mode (rad)")
-    bi.add_argument("--seed", type=int, default=0)
+    bi.add_argument("--seed", type=seed_int, default=0)
     bi.add_argument("--systems", nargs="+", default=list(SYSTEMS), choices=ALL_SYSTEMS,
                     help="armswarm (defaults), armswarm-swarm (strategy=swarm) and peers; peers that are not "
                          "installed are left out")

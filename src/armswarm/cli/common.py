@@ -28,6 +28,22 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
 
 
+def seed_int(text: str) -> int:
+    """An argparse type: a seed, a whole number >= 0."""
+    try:
+        return checks.count(int(text), "the seed", 0)
+    except (ValueError, InvalidInputError):
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {checks.short_repr(text)}") from None
+
+
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number (a 400-digit number is not taken as infinity)."""
+    try:
+        return checks.number_text(text, "")
+    except InvalidInputError:
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {checks.short_repr(text)}") from None
+
+
 def _positive_number(text: str, expected: str) -> float:
     """``text`` as a finite number > 0, else an argparse error saying what was ``expected``."""
     try:
@@ -61,7 +77,7 @@ def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, sw
     p.add_argument("--method", default="pso-c", choices=METHODS)
     seed_help = ("the run's seed (>= 0); each task's seed is derived from it and the task's identity"
                  if seed_default is not None else "seed (default: fresh randomness)")
-    p.add_argument("--seed", type=int, default=seed_default, help=seed_help)
+    p.add_argument("--seed", type=seed_int, default=seed_default, help=seed_help)
     p.add_argument("--tol", type=float, default=None, help="goal tolerance (default: reach / 500)")
     p.add_argument("--rot-tol", type=float, default=None, help="orientation tolerance of a pose goal (rad)")
     p.add_argument("--penalty", default="paper", choices=PENALTIES)
@@ -125,3 +141,24 @@ def settings_from_args(args: argparse.Namespace, **overrides: Any) -> PlanSettin
 def executor_from_args(args: argparse.Namespace) -> Executor:
     return Executor(workers=args.workers, scheduler=args.scheduler, progress=show_progress(args),
                     connect_timeout_s=args.connect_timeout, chunk_size=args.chunk_size)
+
+
+def json_ready(data: dict[str, Any], reasons: dict[str, str] | None = None) -> dict[str, Any]:
+    """``data`` with every non-finite float (JSON has no Infinity or NaN) replaced by None, and a
+    ``"null_because"`` entry saying why for each such top-level key (``reasons`` by key, else the value)."""
+    why: dict[str, str] = {}
+
+    def clean(value: Any, key: str) -> Any:
+        if isinstance(value, float) and not math.isfinite(value):
+            why.setdefault(key, (reasons or {}).get(key, f"{value} (JSON has no infinity or NaN)"))
+            return None
+        if isinstance(value, dict):
+            return {k: clean(v, key) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [clean(v, key) for v in value]
+        return value
+
+    out = {key: clean(value, key) for key, value in data.items()}
+    if why:
+        out["null_because"] = why
+    return out

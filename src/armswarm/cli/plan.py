@@ -7,7 +7,20 @@ import json
 
 from ..planner import plan
 from ..scenarios import load_scene
-from .common import EXIT_FAILED, EXIT_OK, add_problem_args, robot_from_args, settings_from_args
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    add_problem_args,
+    finite_float,
+    json_ready,
+    robot_from_args,
+    settings_from_args,
+)
+
+
+# Why a number of a plan can be infinite (printed as null with --json, since JSON has no infinity).
+_NULL_REASONS = {"clearance": "infinite: there is no obstacle and no self-collision pair to measure against",
+                 "swarm_error": "infinite: the swarm did not run (a local solve found the goal first) or found nothing"}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -16,7 +29,9 @@ def run(args: argparse.Namespace) -> int:
     result = plan(robot, args.goal, scene, start=args.start, seed=args.seed, settings=settings_from_args(args))
     html = result.save_html(args.html, swarm=not args.no_swarm) if args.html else None
     if args.json:
-        print(json.dumps({**result.to_dict(), "html": None if html is None else str(html)}))
+        data = {**result.to_dict(), "html": None if html is None else str(html)}
+        data.update(clearance=float(result.clearance), swarm_error=float(result.swarm_error))  # reasons below
+        print(json.dumps(json_ready(data, _NULL_REASONS), allow_nan=False))
     else:
         print(result.summary())
         if html is not None:
@@ -30,8 +45,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_problem_args(p, seed_default=None, swarm_tol_default="auto", time_budget_default=1.0,
                      swarm_tol_help="goal cost at which the swarm hands over to the polish: auto (default, reach / "
                                     "10), tol (the swarm alone meets the tolerance, as in the paper) or a number")
-    p.add_argument("--goal", type=float, nargs="+", required=True, metavar="X", help="goal position: X Y [Z]")
-    p.add_argument("--start", type=float, nargs="+", default=None, metavar="Q", help="start configuration (rad)")
+    p.add_argument("--goal", type=finite_float, nargs="+", required=True, metavar="X", help="goal position: X Y [Z]")
+    p.add_argument("--start", type=finite_float, nargs="+", default=None, metavar="Q", help="start configuration (rad)")
     p.add_argument("--html", default=None, metavar="FILE", help="write a self-contained HTML animation")
     p.add_argument("--no-swarm", action="store_true", help="leave the swarm's ghost arms out of the HTML")
     p.add_argument("--json", action="store_true", help="print one JSON object")

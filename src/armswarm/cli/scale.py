@@ -23,6 +23,7 @@ from .common import (
     add_executor_args,
     add_problem_args,
     executor_from_args,
+    finite_float,
     positive_int,
     robot_from_args,
     settings_from_args,
@@ -87,7 +88,7 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                      swarm_tol_help="goal cost at which the swarm hands over to the polish (default tol: the swarm "
                                     "alone must meet the tolerance, as in the paper, so its success and loop count "
                                     "measure the parameters)")
-    p.add_argument("--goal", type=float, nargs="+", default=[22.0, 22.0], metavar="X",
+    p.add_argument("--goal", type=finite_float, nargs="+", default=[22.0, 22.0], metavar="X",
                    help="goal position X Y [Z] (default: the paper's 22 22)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUES",
                    help="a parameter of the method's preset and its values: c1=2.0,2.4,2.8 or c1=2:4:0.5 "

@@ -30,6 +30,9 @@ Callback = Callable[[IterState], Any]
 #: The engine that moves each method's population.
 ENGINES: dict[str, type[Engine]] = {"de": DEEngine, "pso-w": PSOEngine, "pso-c": PSOEngine, "qpso-w": QPSOEngine,
                                     "qpso-c": QPSOEngine}
+#: The largest swarm accepted: each round evaluates every member (fk and collision checks), so 10^5
+#: members already take seconds per round; 10^9 would exhaust the memory.
+MAX_POP_SIZE = 100_000
 # Why each engine needs its minimum population.
 _MIN_POP_WHY = {"de": "a target and three distinct donors", "qpso-w": "the global best and two others for QA",
                 "qpso-c": "the global best and two others for QA", "pso-w": "one particle", "pso-c": "one particle"}
@@ -61,7 +64,9 @@ class SolverOptions:
         method = check_method(self.method)
         set_ = object.__setattr__
         set_(self, "params", resolve_params(method, self.params))
-        size = checks.count(self.pop_size, "pop_size", 1)
+        size = checks.count(self.pop_size, "pop_size", 1, maximum=MAX_POP_SIZE,
+                            why=" (each round evaluates the whole population; a larger swarm would not fit in memory "
+                                "or time)")
         minimum = ENGINES[method].min_pop
         if size < minimum:
             raise InvalidInputError(f"method {method!r} needs pop_size >= {minimum} ({_MIN_POP_WHY[method]}); "
