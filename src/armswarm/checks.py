@@ -8,7 +8,10 @@ so one kind of mistake gets one wording everywhere.
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 from collections.abc import Iterable
+from pathlib import Path
 from numbers import Integral, Real
 from typing import Any
 
@@ -119,3 +122,24 @@ def number_text(text: str, what: str) -> float:
     if not math.isfinite(value):
         raise InvalidInputError(f"{what} {text.strip()!r} is not finite")
     return value
+
+
+def writable_file(path: str | os.PathLike, what: str) -> Path:
+    """``path`` as a Path once it is known that a file can be written there, before any work is done:
+    not a directory, its folder exists (created if needed) and accepts a file (an existing file is opened
+    for appending, which changes nothing; otherwise a probe file is created and removed)."""
+    path = Path(path)
+    if path.is_dir():
+        raise InvalidInputError(f"{what} {path} is a directory; give a file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.exists():
+            with path.open("ab"):
+                pass
+        else:
+            fd, probe = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".probe")
+            os.close(fd)
+            os.unlink(probe)
+    except OSError as exc:
+        raise InvalidInputError(f"cannot write {what} {path}: {exc.strerror or exc}") from None
+    return path

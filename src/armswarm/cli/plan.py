@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from .. import checks
 from ..planner import plan
 from ..scenarios import load_scene
 from .common import (
@@ -24,6 +25,8 @@ _NULL_REASONS = {"clearance": "infinite: there is no obstacle and no self-collis
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.html:
+        checks.writable_file(args.html, "the HTML file")  # before the work, not after it
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
     result = plan(robot, args.goal, scene, start=args.start, seed=args.seed, settings=settings_from_args(args))

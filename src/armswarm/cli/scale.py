@@ -14,7 +14,8 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import InvalidInputError
+from .. import checks
+from ..errors import InvalidInputError, OutputError
 from ..scenarios import load_scene
 from .common import (
     EXIT_FAILED,
@@ -47,8 +48,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     settings = settings_from_args(args, path=False)
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
-    out = Path(args.out)
+    out = checks.writable_file(args.out, "the sweep CSV")  # before the work, not after it
     png = None if args.no_plot else Path(args.plot) if args.plot else out.with_suffix(".png")
+    if png is not None:
+        checks.writable_file(png, "the plot")
     if png is not None:
         try:
             import matplotlib  # noqa: F401
@@ -59,9 +62,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     with executor_from_args(args) as ex:
         result = run_sweep(robot, scene, args.method, grid, runs=args.runs, seed=args.seed, goal=args.goal,
                            settings=settings, skip_invalid=args.skip_invalid, executor=ex)
-    written = [result.write_csv(out)]
-    if png is not None:
-        written.append(result.plot(png))
+    try:
+        written = [result.write_csv(out)]
+        if png is not None:
+            written.append(result.plot(png))
+    except OSError as exc:  # the disk filled up while the sweep ran
+        raise OutputError(f"cannot write the sweep's results to {exc.filename or out} ({exc.strerror or exc}); "
+                          "make room and run the sweep again") from None
     if args.json:
         print(json.dumps({**result.to_dict(), "csv": str(written[0]), "png": None if png is None else str(png)}))
         return EXIT_OK
