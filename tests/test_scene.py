@@ -217,3 +217,18 @@ def test_far_boxes_do_not_collide_and_absurd_coordinates_are_refused():
     assert not robot.in_collision(np.zeros(5), far)
     with pytest.raises(aw.SceneError, match=r"within \+-1e\+06"):
         aw.Box((1, 1, 1), (1e300, 0, 0))
+
+
+def test_a_world_at_the_obstacle_limit_is_exact_and_one_more_is_refused():
+    from armswarm.collision import MAX_OBSTACLE_PIECES, CollisionWorld
+
+    robot = aw.load_robot("planar5")  # links along +x at q = 0, reach 50
+    grid = [aw.Box((0.5, 0.5, 0.5), (-200.0 - 2 * (i % 40), -200.0 - 2 * (i // 40), 0.0))
+            for i in range(MAX_OBSTACLE_PIECES - 1)]  # far from the arm
+    near = aw.Box((1.0, 1.0, 1.0), (45.0, 0.0, 0.0))  # on the last link at q = 0
+    world = CollisionWorld(robot, aw.Scene((*grid, near)))
+    up = np.array([1.5, 0.0, 0.0, 0.0, 0.0])  # the arm along +y, away from both
+    assert world.in_collision(np.zeros(5)) and not world.in_collision(up)
+    assert world.colliding_pairs(np.zeros(5)) == [("link5_0", f"obstacle:box{MAX_OBSTACLE_PIECES - 1}:0")]
+    with pytest.raises(aw.SceneError, match=f"a collision world holds at most {MAX_OBSTACLE_PIECES:,}"):
+        CollisionWorld(robot, aw.Scene((*grid, near, aw.Sphere(1.0, (-300.0, 300.0, 0.0)))))

@@ -31,9 +31,14 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidInputError
+from .errors import InvalidInputError, SceneError
 from .scene import Scene
 
+# The most obstacle pieces (coal geometries) a world is built with. Pinocchio's GeometryModel resizes an
+# N x N table with every geometry added, so building N pieces costs O(N^3) time and O(N^2) memory:
+# measured (planar5, 2 shared cores) 0.09 s for 500, 0.4 s for 1,000, 7 s for 2,000; the issue's machine
+# 36-54 s for 4,000. A linear build needs the obstacles outside Pinocchio's GeometryModel.
+MAX_OBSTACLE_PIECES = 2000
 # Below this many configurations a second thread costs more to start than it saves (BENCHMARKS.md).
 PARALLEL_MIN_BATCH = 16
 # The free-configuration sample of a world (local solvers' seeds): this many uniform configurations
@@ -184,6 +189,11 @@ class CollisionWorld:
             geometry.addGeometryObject(obj)
         self.n_robot_geoms = robot_geometry.ngeoms
         self.obstacle_of_geom: dict[int, int] = {}
+        pieces = sum(len(obstacle.pieces()) for obstacle in scene.obstacles)
+        if pieces > MAX_OBSTACLE_PIECES:
+            raise SceneError(f"the scene has {pieces:,} obstacle pieces (boxes, spheres, capsules, convex parts of "
+                             f"prisms, meshes); a collision world holds at most {MAX_OBSTACLE_PIECES:,}: merge small "
+                             "obstacles into larger ones, or keep only those within the arm's reach")
         names = scene.obstacle_names()
         for index, obstacle in enumerate(scene.obstacles):
             for k, (shape, placement) in enumerate(obstacle.pieces()):
