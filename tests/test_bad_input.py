@@ -233,3 +233,22 @@ def test_a_robot_whose_tip_cannot_move_is_refused_with_the_reason():
 def test_a_malformed_robot_is_still_a_robot_model_error():
     with pytest.raises(RobotModelError, match="malformed URDF XML"):
         aw.Robot.from_urdf_string("<robot")
+
+
+@pytest.mark.parametrize("Q", NOT_NUMBERS + [[0, 0, 0, 0, True]], ids=repr)
+def test_joint_coordinates_that_are_not_numbers(planar5, Q):
+    for query in (planar5.fk, planar5.in_collision, planar5.clearance):
+        with pytest.raises(InvalidInputError, match=r"Q must (be joint coordinates|have shape)"):
+            query(Q)
+
+
+@pytest.mark.parametrize("options, words", [
+    ({"link_lengths": "ab"}, "link_lengths must be one or more finite lengths > 0"),
+    ({"link_lengths": [1, "a"]}, "link_lengths must be one or more finite lengths > 0"),
+    ({"link_lengths": [1, 2], "limits": "x"}, "limits must be a bound b > 0"),
+    ({"link_lengths": [1, 2], "link_radius": "r"}, "link_radius must be a finite length >= 0"),
+])
+def test_bad_planar_arms(options, words):
+    with pytest.raises(InvalidInputError) as info:
+        aw.Robot.planar(**options)
+    assert words in str(info.value)

@@ -5,7 +5,6 @@ import errno
 import fcntl
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -15,7 +14,7 @@ import pytest
 from armswarm import batch
 from armswarm.batch import BatchGoal, record_path, run_batch
 from armswarm.cli import main
-from armswarm.errors import InvalidInputError, OutputError
+from armswarm.errors import InvalidInputError
 
 FAST = ["--max-iter", "20", "--workers", "1", "--quiet"]
 

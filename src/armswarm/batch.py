@@ -14,9 +14,10 @@ Solutions CSV (one row per goal, in the order the goals finish; sort by ``id`` i
 for a failed goal (its best try); ``error`` the tip's distance to the goal after the polish,
 ``clearance`` the configuration's minimum signed distance to obstacles and itself (``inf`` with
 no obstacle), rounded to a millionth of the reach (:func:`round_clearance`: the same on every backend);
-``time_s`` the plan's wall time [s]; ``seed`` the plan's seed. With ``path=True`` (``--path``) ``success`` also requires a certified collision-free path from the start
-configuration, and ``path_waypoints`` / ``duration_s`` describe it; the default is no path
-(``path=False``: goal configurations only, several times faster), and those columns are empty.
+``time_s`` the plan's wall time [s]; ``seed`` the plan's seed. With ``path=True`` (``--path``)
+``success`` also requires a certified collision-free path from the start configuration, and
+``path_waypoints`` / ``duration_s`` describe it; the default is no path (``path=False``: goal
+configurations only, several times faster), and those columns are empty.
 Floats are written with Python's ``repr``, so they read back exactly.
 
 Streaming and resume: each row is written as soon as its goal is solved, so an interrupted run
@@ -47,7 +48,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
 
 try:
     import fcntl
@@ -276,7 +276,8 @@ class _Output:
     def __init__(self, out: Path):
         self.path = out
         if out.is_dir():
-            raise InvalidInputError(f"the output {out} is a directory; give a file name such as {out / 'solutions.csv'}")
+            raise InvalidInputError(f"the output {out} is a directory; give a file name such as "
+                                    f"{out / 'solutions.csv'}")
         self.created = not out.exists()
         try:
             out.parent.mkdir(parents=True, exist_ok=True)
@@ -288,8 +289,9 @@ class _Output:
                 fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:
                 os.close(self.fd)
-                raise InvalidInputError(f"{out} is being written by another armswarm batch right now (it holds the "
-                                        "file's lock); wait until it has finished, or use another output file") from None
+                raise InvalidInputError(f"{out} is being written by another armswarm batch right now (it holds "
+                                        "the file's lock); wait until it has finished, or use another output "
+                                        "file") from None
 
     def close(self, *, failed: bool = False) -> None:
         if failed and self.created and os.fstat(self.fd).st_size == 0:

@@ -11,8 +11,8 @@ import math
 import os
 import tempfile
 from collections.abc import Iterable
-from pathlib import Path
 from numbers import Integral, Real
+from pathlib import Path
 from typing import Any
 
 import numpy as np

@@ -21,6 +21,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from . import checks
 from .collision import CollisionWorld, drop_touching_pairs, self_collision_pairs
 from .errors import (
     FrameNotFoundError,
@@ -318,7 +319,11 @@ class Robot:
 
     def as_batch(self, Q: Any, what: str = "Q") -> tuple[np.ndarray, bool]:
         """Validate ``Q`` as (S, nq) or (nq,) finite joint coordinates; return (2-D array, was_single)."""
-        arr = Q if type(Q) is np.ndarray and Q.dtype == np.float64 else np.asarray(Q, dtype=float)
+        if type(Q) is np.ndarray and Q.dtype == np.float64:  # the fast path of internal callers
+            arr = Q
+        else:  # strings, None, dicts, ragged lists: an InvalidInputError, never a raw ValueError
+            arr = checks.real_array(Q, what, f"joint coordinates of shape (S, {self.nq}) or ({self.nq},)",
+                                    finite=False)
         single = arr.ndim == 1
         if single:
             arr = arr[None, :]

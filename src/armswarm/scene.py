@@ -281,7 +281,10 @@ def _segments_meet(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarra
     ``tol`` is the tolerance of the cross products (an area)."""
     d1, d2 = _cross(q1, q2, p1), _cross(q1, q2, p2)
     d3, d4 = _cross(p1, p2, q1), _cross(p1, p2, q2)
-    if ((d1 > tol and d2 < -tol) or (d1 < -tol and d2 > tol)) and ((d3 > tol and d4 < -tol) or (d3 < -tol and d4 > tol)):
+    def opposite(u: float, v: float) -> bool:
+        return (u > tol and v < -tol) or (u < -tol and v > tol)
+
+    if opposite(d1, d2) and opposite(d3, d4):
         return True
 
     def on(a: np.ndarray, b: np.ndarray, p: np.ndarray, d: float) -> bool:  # p on segment a-b
@@ -385,8 +388,8 @@ class Prism(Obstacle):
                 f"Prism needs at least 3 distinct, non-collinear vertices (a polygon with area), got {poly.tolist()}"
             )
         if _self_intersecting(poly):
-            raise SceneError(f"Prism polygon is self-intersecting (edges cross, touch or fold back on themselves); give "
-                             f"a simple polygon: {_short(poly.tolist())}")
+            raise SceneError(f"Prism polygon is self-intersecting (edges cross, touch or fold back on themselves); "
+                             f"give a simple polygon: {_short(poly.tolist())}")
         half = 10.0 * diameter
         z_min = -half if self.z_min is None else _scalar(self.z_min, "Prism z_min")
         z_max = half if self.z_max is None else _scalar(self.z_max, "Prism z_max")

@@ -18,7 +18,6 @@ from .common import (
     settings_from_args,
 )
 
-
 # Why a number of a plan can be infinite (printed as null with --json, since JSON has no infinity).
 _NULL_REASONS = {"clearance": "infinite: there is no obstacle and no self-collision pair to measure against",
                  "swarm_error": "infinite: the swarm did not run (a local solve found the goal first) or found nothing"}
