@@ -117,7 +117,7 @@ def test_bad_files_exit_2_in_one_line(tmp_path, capsys, argv, content, words):
 CLI = [
     # (argv, exit code, words on stderr)
     (["plan", "--goal", "1" * 400, "22"], 2, "argument --goal: expected a finite number"),
-    (["plan", "--goal", "22", "22", "--start", "0", "0", "0", "0", "inf"], 2, "argument --start: expected a finite"),
+    (["plan", "--goal", "22", "22", "--start", "0", "0", "0", "0", "inf"], 2, "--start: 'inf' is not finite"),
     (["plan", "--goal", "22", "22", "--seed", "-1"], 2, "argument --seed: expected a whole number >= 0"),
     (["plan", "--goal", "22", "22", "--pop-size", "1000000000"], 2, "pop_size must be at most 100,000"),
     (["plan", "--goal", "22", "22", "--tol", "nan"], 2, "tol must be a finite number > 0, got nan"),
@@ -173,11 +173,16 @@ def test_goals_that_are_not_numbers(planar5, goal):
         aw.build_problem(planar5, goal)
 
 
-@pytest.mark.parametrize("start", [s for s in NOT_NUMBERS if s is not None] + [[0, 0, 0, 0, "a"], [0.0] * 4],
-                         ids=repr)
+@pytest.mark.parametrize("start", [s for s in NOT_NUMBERS if s is not None and not isinstance(s, str)]
+                         + [[0, 0, 0, 0, "a"], [0.0] * 4], ids=repr)
 def test_starts_that_are_not_joint_values(planar5, start):
     with pytest.raises(InvalidInputError, match="start must be 5 finite joint values"):
         aw.build_problem(planar5, (22, 22), start=start)
+
+
+def test_a_start_name_the_robot_does_not_have(planar5):
+    with pytest.raises(InvalidInputError, match="start 'ab' is not a named state"):
+        aw.build_problem(planar5, (22, 22), start="ab")
 
 
 @pytest.mark.parametrize("make, words", [

@@ -217,3 +217,16 @@ def test_the_record_holds_the_problem(solved):
     assert record["format"] == batch.RECORD_FORMAT and record["seed"] == 0
     assert record["scene"]["name"] == "paper-2" and record["robot"]["nq"] == 5
     assert record["settings"]["method"] == "pso-c" and record["settings"]["max_iter"] == 20
+
+
+def test_a_pose_goal_whose_orientation_changed_is_refused(tmp_path):
+    import math
+
+    out = tmp_path / "o.csv"
+    run_batch(_planar5(), [BatchGoal("a", (30.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))], out, max_iter=20)
+    turned = (math.cos(0.1), 0.0, 0.0, math.sin(0.1))
+    with pytest.raises(InvalidInputError, match=r"id 'a' on line 2: \(30.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0\) in the file"):
+        run_batch(_planar5(), [BatchGoal("a", (30.0, 0.0, 0.0), turned)], out, resume=True, max_iter=20)
+    result = run_batch(_planar5(), [BatchGoal("a", (30.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))], out, resume=True,
+                       max_iter=20)
+    assert (result.done_before, result.ran) == (1, 0)

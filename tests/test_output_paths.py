@@ -38,8 +38,8 @@ def commands(tmp_path, target):
 
 @pytest.mark.parametrize("command", ["plan --html", "sweep", "sweep plot", "batch"])
 def test_a_directory_as_output_is_refused_before_the_work(tmp_path, capsys, no_work, command):
-    (tmp_path / "folder").mkdir()
-    assert main(commands(tmp_path, str(tmp_path / "folder"))[command]) == 2
+    (tmp_path / "folder.html").mkdir()  # a name every command takes (plan --html wants .html)
+    assert main(commands(tmp_path, str(tmp_path / "folder.html"))[command]) == 2
     err = capsys.readouterr().err
     assert "is a directory" in err and len(err.strip().splitlines()) == 1
     assert no_work == []
@@ -49,7 +49,7 @@ def test_a_directory_as_output_is_refused_before_the_work(tmp_path, capsys, no_w
 def test_a_read_only_output_is_refused_before_the_work(tmp_path, capsys, no_work, command):
     if not (sys.platform.startswith("linux") and os.path.isdir("/sys/kernel")):
         pytest.skip("needs Linux's sysfs as a place where no file can be created")
-    assert main(commands(tmp_path, f"{READ_ONLY}.out")[command]) == 2
+    assert main(commands(tmp_path, f"{READ_ONLY}.html")[command]) == 2
     err = capsys.readouterr().err
     assert "cannot write" in err and len(err.strip().splitlines()) == 1
     assert no_work == []

@@ -143,3 +143,22 @@ def writable_file(path: str | os.PathLike, what: str) -> Path:
     except OSError as exc:
         raise InvalidInputError(f"cannot write {what} {path}: {exc.strerror or exc}") from None
     return path
+def is_number_text(text: str) -> bool:
+    """True when ``text`` reads as a float (finite or not)."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def html_path(path: Any, what: str = "the page") -> Path:
+    """``path`` as the name of an HTML file: ``.html`` appended when it has no suffix, ``.html`` / ``.htm``
+    kept; any other suffix (``plan.png``) is an InvalidInputError, so a page never lands in a file
+    named like something else."""
+    out = Path(path)
+    if out.suffix == "":
+        return out.with_name(out.name + ".html")
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise InvalidInputError(f"{what} is an HTML file: {out} ends in {out.suffix!r}; use a name ending in .html")
+    return out

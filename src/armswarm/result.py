@@ -7,6 +7,8 @@ goal configuration); the batch CSV, the sweep CSV and the paper benchmark pick t
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -96,21 +98,60 @@ class Plan:
     path_info: PathResult | None = field(default=None, repr=False)
     swarm_best: list[np.ndarray] | None = field(default=None, repr=False)
 
-    def save_html(self, path: str | Path, *, swarm: bool = True) -> Path:
+    def save_html(self, path: str | Path, *, swarm: bool = True, camera: Any = None) -> Path:
         """Write one self-contained HTML animation of this plan (:func:`armswarm.viz.save_plan_html`).
 
-        ``swarm=True`` adds faint ghost arms of the swarm's best configuration per iteration.
+        ``swarm=True`` adds faint ghost arms of the swarm's best configuration per iteration;
+        ``camera``: ``"auto"`` (default: the arm, its motion and the goal, past the obstacles),
+        ``"scene"`` or a position and target (:func:`~armswarm.viz.save_plan_html`).
         """
         from .viz import save_plan_html
 
-        return save_plan_html(self, path, swarm=swarm)
+        return save_plan_html(self, path, swarm=swarm, camera=camera)
+
+    def show(self, path: str | Path | None = None, *, swarm: bool = True, camera: Any = None,
+             meshcat: Any = None) -> Any:
+        """Show the animation: inline in Jupyter, else written to ``path`` (default: a file in the
+        temporary folder) and opened in the default web browser. Returns the file (None inline).
+
+        ``meshcat``: draw in a live meshcat server instead (``True``: start one; a zmq URL; or a
+        ``meshcat.Visualizer``) and return its ``Visualizer`` (:mod:`armswarm.viz.live`).
+        """
+        if meshcat is not None:
+            from .viz.live import show_live
+
+            return show_live(self, meshcat, swarm=swarm, camera=camera)
+        if _in_notebook():
+            from IPython.display import HTML, display
+
+            display(HTML(self._repr_html_()))
+            return None
+        import tempfile
+        import webbrowser
+
+        if path is None:
+            fd, name = tempfile.mkstemp(prefix="armswarm-plan-", suffix=".html")
+            os.close(fd)
+            path = name
+        written = self.save_html(path, swarm=swarm, camera=camera)
+        webbrowser.open(written.resolve().as_uri())
+        return written
+
+    def _repr_html_(self) -> str | None:
+        """Jupyter's rich display: the self-contained page in an iframe (None without a robot)."""
+        if self.robot is None:
+            return None
+        from .viz.plan_html import plan_iframe
+
+        return plan_iframe(self)
 
     def row(self) -> dict[str, Any]:
-        """The plan as flat named columns: scalars only (``q0..q{nq-1}`` for ``q``; ``path_waypoints`` and
-        ``duration_s`` are None without a certified path), in a fixed order."""
+        """The plan as flat named columns: scalars only (``q0..q{nq-1}`` for ``q``, in the order of
+        ``robot.joint_names``; ``path_waypoints`` and ``duration_s`` are None without a certified path,
+        ``rotation_error`` for a position goal), in a fixed order."""
         out: dict[str, Any] = {
             "success": bool(self.success), "status": self.status, "error": float(self.error),
-            "rotation_error": float(self.rotation_error), "clearance": float(self.clearance),
+            "rotation_error": self._rotation_error(), "clearance": float(self.clearance),
             "swarm_error": float(self.swarm_error), "swarm_success": bool(self.swarm_success),
             "found_by": self.found_by, "local_solves": int(self.local_solves),
             "polished": bool(self.polished), "iterations": int(self.iterations),
@@ -125,14 +166,19 @@ class Plan:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (lists and plain numbers)."""
+        """JSON-ready summary (lists and plain numbers). ``q``, ``start`` and ``path`` rows are in the order
+        of ``joint_names``; ``goal`` is a position of ``tip_frame``; ``rotation_error`` and ``rot_tol``
+        are None for position goals."""
         return {
             "success": self.success, "status": self.status, "message": self.message,
             "q": self.q.tolist(), "error": self.error, "clearance": _finite_or_none(self.clearance),
             "iterations": self.iterations, "evaluations": self.evaluations, "time_s": self.time_s,
             "swarm_error": _finite_or_none(self.swarm_error), "swarm_time_s": self.swarm_time_s,
             "polished": self.polished, "found_by": self.found_by, "local_solves": self.local_solves,
-            "swarm_success": self.swarm_success, "rotation_error": self.rotation_error,
+            "swarm_success": self.swarm_success, "rotation_error": self._rotation_error(),
+            "rot_tol": None if self.goal_rotation is None else self.rot_tol,
+            "joint_names": None if self.robot is None else list(self.robot.joint_names),
+            "tip_frame": None if self.robot is None else self.robot.tip,
             "goal_rotation": None if self.goal_rotation is None else self.goal_rotation.tolist(),
             "method": self.method, "goal": self.goal.tolist(), "tol": self.tol, "start": self.start.tolist(),
             "seed": self.seed if isinstance(self.seed, (int, type(None))) else str(self.seed),
@@ -142,6 +188,10 @@ class Plan:
             "robot": None if self.robot is None else self.robot.name,
             "scene": None if self.scene is None else self.scene.name,
         }
+
+    def _rotation_error(self) -> float | None:
+        """The orientation error for pose goals; None (JSON null, an empty CSV cell) for position goals."""
+        return None if self.goal_rotation is None else float(self.rotation_error)
 
     def summary(self) -> str:
         """A few readable lines for a terminal."""
@@ -169,6 +219,13 @@ class Plan:
             timed = f", {self.trajectory.duration:.2f} s at the joint limits" if self.trajectory is not None else ""
             lines.append(f"  path {info.method}: {info.message}{timed}")
         return "\n".join(lines)
+
+
+def _in_notebook() -> bool:
+    """True inside a Jupyter kernel (an IPython shell with a kernel), where HTML displays inline."""
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None and hasattr(ipython, "get_ipython") else None
+    return shell is not None and getattr(shell, "kernel", None) is not None
 
 
 def _finite_or_none(x: float) -> float | None:

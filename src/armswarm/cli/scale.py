@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from .. import checks
-from ..errors import InvalidInputError, OutputError
+from ..errors import InvalidInputError, OutputError, OutputExistsError
 from ..scenarios import load_scene
 from .common import (
     EXIT_FAILED,
@@ -125,6 +125,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         with executor_from_args(args) as ex:
             result = run_batch(robot, goals, args.out, scene=scene, seed=args.seed, settings=settings,
                                resume=args.resume, overwrite=args.overwrite, executor=ex)
+    except OutputExistsError as exc:
+        raise InvalidInputError(f"{exc.path} already exists; add --resume to solve only the goals not in it yet, or "
+                                "--overwrite to replace it") from None
     except KeyboardInterrupt:
         print(f"\narmswarm: interrupted; the goals finished so far are in {args.out}: run the same command with "
               "--resume to solve the rest", file=sys.stderr)
@@ -140,14 +143,17 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     """Add ``batch`` to an ``add_subparsers()`` object; returns its parser."""
     p = subparsers.add_parser(
         "batch", help="solve many goals from a CSV, streaming solutions to a CSV (resumable)",
-        description="Solve every goal of GOALS (CSV with columns x, y[, z][, id]) and append one row per goal to "
-                    "OUT as it finishes (id, x, y, z, success, status, error, clearance, swarm_error, iterations, "
-                    "evaluations, time_s, seed, q0..q{nq-1}, path_waypoints, duration_s, message). --resume "
+        description="Solve every goal of GOALS (CSV with columns x, y[, z][, id], and for pose goals qw, qx, qy, qz "
+                    "(unit quaternion, scalar first) or roll, pitch, yaw (rad, fixed x-y-z axes as in URDF)) and "
+                    "append one row per goal to OUT as it finishes (id, x, y, z, [qw..qz,] success, status, error, "
+                    "[rotation_error,] clearance, swarm_error, iterations, evaluations, time_s, seed, q0..q{nq-1}, "
+                    "the same under the joint names, path_waypoints, duration_s, message). --resume "
                     "solves only the goals not yet in OUT. Exit 0 if every goal was solved, 1 if some were not.")
     add_problem_args(p, seed_default=0, swarm_tol_default="auto", time_budget_default=None,
                      swarm_tol_help="goal cost at which the swarm hands over to the polish: auto (default, reach / "
                                     "10), tol (the swarm alone meets the tolerance, as in the paper) or a number")
-    p.add_argument("--goals", required=True, help="goals CSV: header with x, y and optionally z, id")
+    p.add_argument("--goals", required=True,
+                   help="goals CSV: header with x, y and optionally z, id, qw qx qy qz or roll pitch yaw")
     p.add_argument("--out", required=True, help="solutions CSV")
     p.add_argument("--path", action=argparse.BooleanOptionalAction, default=False,
                    help="also plan a certified collision-free path from the start configuration (success then "
