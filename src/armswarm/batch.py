@@ -197,9 +197,13 @@ def _read_json_goals(path: Path) -> list[BatchGoal]:
     ``"quat": [w, x, y, z]`` or ``"rpy": [roll, pitch, yaw]``, or ``{"pose": 4x4 nested lists}``; and an
     optional ``"id"`` (default: the index)."""
     try:
-        items = json.loads(path.read_text(encoding="utf-8-sig"))
+        items = json.loads(path.read_bytes().decode("utf-8-sig"))
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError(f"{path} is not valid UTF-8 text (byte {exc.start})") from None
     except json.JSONDecodeError as exc:
         raise InvalidInputError(f"{path} is not valid JSON: {exc}") from None
+    except RecursionError:
+        raise InvalidInputError(f"{path} is not a goals file: it is nested too deeply") from None
     if not isinstance(items, list) or not items:
         raise InvalidInputError(f"{path} must hold a non-empty JSON list of goals")
     goals: list[BatchGoal] = []
