@@ -101,7 +101,7 @@ FILES = [
      "field larger than field limit"),
     (["batch", "--goals", "{f}.csv", "--out", "{d}/o.csv"], b"x,y\n22," + b"1" * 400 + b"\n", "is not finite"),
     (["batch", "--goals", "{f}.json", "--out", "{d}/o.csv"], b'[{"position": [1, \xff]}]',
-     "is not valid UTF-8 text (byte 17)"),
+     "is not valid UTF-8 text (byte 18)"),
     (["batch", "--goals", "{f}.json", "--out", "{d}/o.csv"], b"[" * 100_000 + b"]" * 100_000, "nested too deeply"),
 ]
 
