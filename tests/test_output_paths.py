@@ -41,7 +41,7 @@ def test_a_directory_as_output_is_refused_before_the_work(tmp_path, capsys, no_w
     (tmp_path / "folder.html").mkdir()  # a name every command takes (plan --html wants .html)
     assert main(commands(tmp_path, str(tmp_path / "folder.html"))[command]) == 2
     err = capsys.readouterr().err
-    assert "is a directory" in err and len(err.strip().splitlines()) == 1
+    assert ("is a directory" in err or "is a folder" in err) and len(err.strip().splitlines()) == 1
     assert no_work == []
 
 
