@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 import os
 import signal
 import subprocess
@@ -11,7 +12,7 @@ import time
 import pytest
 
 import armswarm as aw
-from armswarm.batch import BatchGoal, completed_goals, read_goals, run_batch, solution_columns
+from armswarm.batch import BatchGoal, completed_goals, read_goals, record_path, run_batch, solution_columns
 from armswarm.cli import main
 from armswarm.errors import InvalidInputError
 from armswarm.executor import Executor, task_seed
@@ -32,10 +33,9 @@ def read_rows(path):
 
 
 def without_time(rows):
-    """Rows by id without the wall time; clearance to 12 digits (Robot.clearance can differ in the last
-    bit with the process's query history: coal's GJK warm start, see the report)."""
-    return sorted(({k: f"{float(v):.12g}" if k == "clearance" else v for k, v in r.items() if k != "time_s"}
-                   for r in rows), key=lambda r: r["id"])
+    """Rows by id without the wall time, every other cell as written (the clearance column is rounded by
+    the batch, so that it is the same whatever the process's query history)."""
+    return sorted(({k: v for k, v in r.items() if k != "time_s"} for r in rows), key=lambda r: r["id"])
 
 
 @pytest.fixture(scope="module")
@@ -102,9 +102,10 @@ def test_resume_after_a_line_cut_mid_write_completes_without_duplicates(full_run
     lines = reference.read_bytes().splitlines(keepends=True)
     out = tmp_path / "cut.csv"
     out.write_bytes(b"".join(lines[:4]) + lines[4][:25])  # header, 3 rows, and a row cut mid-write
+    record_path(out).write_bytes(record_path(reference).read_bytes())
     assert completed_goals(out, solution_columns(planar5.joint_names)) == {r["id"]: r["success"] == "True"
                                                          for r in read_rows(reference)[:3]}
-    assert out.read_bytes().endswith(b"\n")  # the cut line is gone
+    assert not out.read_bytes().endswith(b"\n")  # reading changes nothing
     goals = [BatchGoal(i, (x, y, 0.0)) for i, x, y in GOALS]
     with Executor(workers=2, progress=False) as pool:
         result = run_batch(planar5, goals, out, scene=scene, seed=0, resume=True, executor=pool)
@@ -120,9 +121,10 @@ def test_resume_when_even_the_header_was_cut(planar5, tmp_path):
     assert result.ran == 1 and [r["id"] for r in read_rows(out)] == ["a"]
 
 
-def test_an_existing_output_is_kept_unless_resumed_or_overwritten(full_run, planar5, tmp_path):
+def test_an_existing_output_is_kept_unless_resumed_or_overwritten(full_run, planar5, scene, tmp_path):
     out = tmp_path / "o.csv"
     out.write_bytes(full_run[0].read_bytes())
+    record_path(out).write_bytes(record_path(full_run[0]).read_bytes())
     goals = [BatchGoal("a", (22.0, 22.0, 0.0))]
     with pytest.raises(InvalidInputError, match="already exists; resume it"):
         run_batch(planar5, goals, out)
@@ -131,7 +133,7 @@ def test_an_existing_output_is_kept_unless_resumed_or_overwritten(full_run, plan
     other = aw.Robot.planar([10, 10, 10])
     with pytest.raises(InvalidInputError, match="another robot"):
         run_batch(other, goals, out, resume=True)
-    result = run_batch(planar5, goals, out, resume=True)  # "a" is there: nothing to do
+    result = run_batch(planar5, goals, out, scene=scene, resume=True)  # "a" is there: nothing to do
     assert (result.ran, result.done_before) == (0, 1)
     result = run_batch(planar5, goals, out, overwrite=True)
     assert result.ran == 1 and len(read_rows(out)) == 1
@@ -184,3 +186,13 @@ def test_batch_command_summary_exit_codes_and_path_option(tmp_path, capsys):
     with pytest.raises(SystemExit) as info:  # argparse: --resume and --overwrite exclude each other
         main(["batch", "--goals", str(goals), "--out", str(out), "--resume", "--overwrite"])
     assert info.value.code == 2
+
+
+def test_the_clearance_column_is_rounded_to_a_millionth_of_the_reach(full_run, planar5, scene):
+    from armswarm.batch import round_clearance
+
+    for r in read_rows(full_run[0]):  # reach 50: 5e-5 units, so 5 decimals
+        q = [float(r[f"q{i}"]) for i in range(5)]
+        assert r["clearance"] == repr(round(float(planar5.clearance(q, scene)), 5))
+    assert round_clearance(1.2345678901234567, 1.0) == 1.234568 and round_clearance(math.inf, 50.0) == math.inf
+    assert repr(round_clearance(-1e-9, 50.0)) == "0.0"

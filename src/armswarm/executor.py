@@ -12,6 +12,8 @@ Backends (:class:`Executor`):
   (``concurrent.futures.ProcessPoolExecutor`` with the ``forkserver`` start method, so that no
   worker inherits the OpenMP threads of a parent that already ran collision checks). If a worker
   dies, the pool is rebuilt and the unfinished tasks are submitted again (up to ``retries`` times).
+  Workers exit as soon as the process that started them dies (kill -9 included); the fork server
+  and the resource tracker then exit too.
 * ``scheduler="local"``: a ``distributed.LocalCluster`` on this machine, ``workers`` single-threaded
   worker processes, each under a nanny that restarts it if it dies.
 * ``scheduler="tcp://host:8786"``: an existing Dask cluster (start one with ``dask scheduler`` and
@@ -41,8 +43,10 @@ import multiprocessing
 import os
 import pickle
 import reprlib
+import select
 import signal
 import threading
+import time
 import uuid
 from collections import OrderedDict, deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -223,9 +227,38 @@ def _unwrap(out: Any) -> Any:
     return out
 
 
-def _init_pool_worker(counter: Any) -> None:
+def _exit_when_gone(pid: int) -> None:
+    """Exit this process (at once, mid-task) as soon as process ``pid`` ends, even by kill -9.
+
+    A pool worker is a child of the fork server, not of the process that uses the pool, and each
+    worker keeps the fork server and the resource tracker alive: without this, killing the parent
+    leaves them all running. A daemon thread waits on a pidfd of ``pid`` (Linux >= 5.3), else polls it.
+    """
+    def watch() -> None:
+        try:
+            fd = os.pidfd_open(pid)
+        except ProcessLookupError:
+            os._exit(1)
+        except (AttributeError, OSError):  # no pidfd here: poll
+            while True:
+                time.sleep(0.5)
+                try:
+                    os.kill(pid, 0)
+                except ProcessLookupError:
+                    os._exit(1)
+                except PermissionError:
+                    pass
+        select.select([fd], [], [])  # readable when the process has ended
+        os._exit(1)
+
+    threading.Thread(target=watch, name="armswarm-parent-watch", daemon=True).start()
+
+
+def _init_pool_worker(counter: Any, parent_pid: int | None = None) -> None:
     # Ctrl-C reaches the whole process group: let the parent handle it and stop the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent_pid is not None:
+        _exit_when_gone(parent_pid)
     with counter.get_lock():
         slot = counter.value
         counter.value += 1
@@ -240,6 +273,52 @@ def _process_context() -> multiprocessing.context.BaseContext:
         ctx.set_forkserver_preload(["__main__", "armswarm.planner", "armswarm.sweep", "armswarm.batch"])
         return ctx
     return multiprocessing.get_context("spawn")  # pragma: no cover - Windows
+
+
+def _probe_scheduler(address: str, timeout_s: float) -> None:
+    """Ask the Dask scheduler at ``address`` who it is, within ``timeout_s`` in all.
+
+    ``distributed.Client`` waits forever on a server that accepts the connection and never
+    answers (its timeout covers the TCP connect only), and an address it cannot parse leaves a
+    half-built client that prints a traceback when collected; this probe, on its own event loop
+    in a thread of its own, fails cleanly first.
+
+    Raises:
+        SchedulerUnreachableError: no valid address, no connection, or no answer in time.
+    """
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+    from concurrent.futures import TimeoutError as FutureTimeout
+
+    from distributed.comm import connect
+
+    async def identity() -> Any:
+        comm = await connect(address, timeout=timeout_s)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    async def bounded() -> Any:
+        return await asyncio.wait_for(identity(), timeout_s)
+
+    def unreachable(why: str) -> SchedulerUnreachableError:
+        return SchedulerUnreachableError(
+            f"cannot reach the Dask scheduler at {address!r} within {timeout_s:g} s ({why}); start one with "
+            "`dask scheduler` and `dask worker <address>`, or use scheduler 'local'")
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="armswarm-dask-probe")
+    try:
+        reply = pool.submit(asyncio.run, bounded()).result(timeout_s + 5)
+    except (asyncio.TimeoutError, FutureTimeout):
+        raise unreachable("it accepted the connection but did not answer") from None
+    except (OSError, ValueError, TypeError) as exc:
+        raise unreachable(str(exc) or type(exc).__name__) from None
+    finally:
+        pool.shutdown(wait=False)
+    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+        raise unreachable(f"what answered is not a Dask scheduler: {reprlib.repr(reply)}")
 
 
 def _check_workers(workers: Any) -> int | None:
@@ -375,7 +454,7 @@ class Executor:
     def _new_pool(self) -> ProcessPoolExecutor:
         ctx = _process_context()
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_init_pool_worker,
-                                   initargs=(ctx.Value("i", 0),))
+                                   initargs=(ctx.Value("i", 0), os.getpid()))
 
     def _start_dask(self) -> None:
         try:
@@ -389,6 +468,7 @@ class Executor:
             self._client = Client(self._cluster, set_as_default=False)
             return
         address = self.scheduler.strip()
+        _probe_scheduler(address, self.connect_timeout_s)
         try:
             self._client = Client(address, timeout=self.connect_timeout_s, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:

@@ -21,6 +21,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from . import checks
 from .collision import CollisionWorld, drop_touching_pairs, self_collision_pairs
 from .errors import (
     FrameNotFoundError,
@@ -224,7 +225,11 @@ class Robot:
         path = Path(path)
         if not path.is_file():
             raise RobotFileNotFoundError(f"URDF file not found: {path}")
-        return cls(path.read_text(), tip=tip, package_dirs=package_dirs, srdf=srdf,
+        try:
+            text = path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise RobotModelError(f"URDF file {path} is not valid UTF-8 text (byte {exc.start})") from None
+        return cls(text, tip=tip, package_dirs=package_dirs, srdf=srdf,
                    locked_joints=locked_joints, source=str(path), urdf_path=path)
 
     @classmethod
@@ -446,7 +451,11 @@ class Robot:
 
     def as_batch(self, Q: Any, what: str = "Q") -> tuple[np.ndarray, bool]:
         """Validate ``Q`` as (S, nq) or (nq,) finite joint coordinates; return (2-D array, was_single)."""
-        arr = Q if type(Q) is np.ndarray and Q.dtype == np.float64 else np.asarray(Q, dtype=float)
+        if type(Q) is np.ndarray and Q.dtype == np.float64:  # the fast path of internal callers
+            arr = Q
+        else:  # strings, None, dicts, ragged lists: an InvalidInputError, never a raw ValueError
+            arr = checks.real_array(Q, what, f"joint coordinates of shape (S, {self.nq}) or ({self.nq},)",
+                                    finite=False)
         single = arr.ndim == 1
         if single:
             arr = arr[None, :]
@@ -509,7 +518,7 @@ class Robot:
         arr, _ = self.as_batch(q, "q")
         qp = self.to_pinocchio(arr)[0]
         J = pin.computeFrameJacobian(self.model, self._data, qp, self.tip_frame_id, pin.LOCAL_WORLD_ALIGNED)
-        return np.array(J)
+        return np.array(J).reshape(6, self.model.nv)  # eigenpy gives a 6x1 matrix as shape (6,)
 
     def pose_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Unchecked, for inner loops: the tip's (rotation (3, 3), position (3,), Jacobian (6, nq), linear
@@ -517,8 +526,8 @@ class Robot:
         model, data, fid = self.model, self._data, self.tip_frame_id
         pin.computeJointJacobians(model, data, q if not self._unbounded else self.to_pinocchio(q[None, :])[0])
         placement = pin.updateFramePlacement(model, data, fid)
-        return placement.rotation, placement.translation, pin.getFrameJacobian(model, data, fid,
-                                                                               pin.LOCAL_WORLD_ALIGNED)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        return placement.rotation, placement.translation, J if J.ndim == 2 else J[:, None]  # nq = 1: (6,)
 
     def _frame_id(self, frame: str) -> int:
         """Frame id by name; a link (BODY frame) wins when a joint has the same name."""

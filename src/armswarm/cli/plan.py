@@ -15,7 +15,9 @@ from .common import (
     EXIT_OK,
     add_orientation_args,
     add_problem_args,
+    finite_float,
     goal_from_args,
+    json_ready,
     non_negative_float,
     output_path,
     robot_from_args,
@@ -23,10 +25,14 @@ from .common import (
     start_from_args,
 )
 
+# Why a number of a plan can be infinite (printed as null with --json, since JSON has no infinity).
+_NULL_REASONS = {"clearance": "infinite: there is no obstacle and no self-collision pair to measure against",
+                 "swarm_error": "infinite: the swarm did not run (a local solve found the goal first) or found nothing"}
+
 
 def run(args: argparse.Namespace) -> int:
     if args.html:
-        args.html = html_path(args.html, "--html")  # before the work, not after it
+        args.html = output_path(html_path(args.html, "--html"), "--html")  # before the work, not after it
     if args.trajectory_csv:
         args.trajectory_csv = output_path(args.trajectory_csv, "--trajectory-csv")
     robot = robot_from_args(args)
@@ -40,7 +46,9 @@ def run(args: argparse.Namespace) -> int:
         write_trajectory_csv(result.trajectory, list(robot.joint_names), args.trajectory_csv)
     html = result.save_html(args.html, swarm=not args.no_swarm) if args.html else None
     if args.json:
-        print(json.dumps({**result.to_dict(), "html": None if html is None else str(html)}))
+        data = {**result.to_dict(), "html": None if html is None else str(html)}
+        data.update(clearance=float(result.clearance), swarm_error=float(result.swarm_error))  # reasons below
+        print(json.dumps(json_ready(data, _NULL_REASONS), allow_nan=False))
     else:
         print(result.summary())
         if html is not None:
@@ -55,7 +63,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                      swarm_tol_help="goal cost at which the swarm hands over to the polish: auto (default, reach / "
                                     "10), tol (the swarm alone meets the tolerance, as in the paper) or a number")
     goal = p.add_mutually_exclusive_group(required=True)
-    goal.add_argument("--goal", type=float, nargs="+", metavar="X",
+    goal.add_argument("--goal", type=finite_float, nargs="+", metavar="X",
                       help="goal position of the tip: X Y [Z] (world frame, the robot's length unit)")
     goal.add_argument("--joint-goal", nargs="+", metavar="Q",
                       help="a goal configuration instead of a tip goal: joint values (rad) or a named state; the "

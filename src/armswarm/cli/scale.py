@@ -14,7 +14,8 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import InvalidInputError, OutputExistsError
+from .. import checks
+from ..errors import InvalidInputError, OutputError, OutputExistsError
 from ..scenarios import load_scene
 from .common import (
     EXIT_FAILED,
@@ -23,6 +24,7 @@ from .common import (
     add_executor_args,
     add_problem_args,
     executor_from_args,
+    finite_float,
     positive_int,
     robot_from_args,
     settings_from_args,
@@ -46,8 +48,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     settings = settings_from_args(args, path=False)
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
-    out = Path(args.out)
+    out = checks.writable_file(args.out, "the sweep CSV")  # before the work, not after it
     png = None if args.no_plot else Path(args.plot) if args.plot else out.with_suffix(".png")
+    if png is not None:
+        checks.writable_file(png, "the plot")
     if png is not None:
         try:
             import matplotlib  # noqa: F401
@@ -58,9 +62,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     with executor_from_args(args) as ex:
         result = run_sweep(robot, scene, args.method, grid, runs=args.runs, seed=args.seed, goal=args.goal,
                            settings=settings, skip_invalid=args.skip_invalid, executor=ex)
-    written = [result.write_csv(out)]
-    if png is not None:
-        written.append(result.plot(png))
+    try:
+        written = [result.write_csv(out)]
+        if png is not None:
+            written.append(result.plot(png))
+    except OSError as exc:  # the disk filled up while the sweep ran
+        raise OutputError(f"cannot write the sweep's results to {exc.filename or out} ({exc.strerror or exc}); "
+                          "make room and run the sweep again") from None
     if args.json:
         print(json.dumps({**result.to_dict(), "csv": str(written[0]), "png": None if png is None else str(png)}))
         return EXIT_OK
@@ -87,7 +95,7 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
                      swarm_tol_help="goal cost at which the swarm hands over to the polish (default tol: the swarm "
                                     "alone must meet the tolerance, as in the paper, so its success and loop count "
                                     "measure the parameters)")
-    p.add_argument("--goal", type=float, nargs="+", default=[22.0, 22.0], metavar="X",
+    p.add_argument("--goal", type=finite_float, nargs="+", default=[22.0, 22.0], metavar="X",
                    help="goal position X Y [Z] (default: the paper's 22 22)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUES",
                    help="a parameter of the method's preset and its values: c1=2.0,2.4,2.8 or c1=2:4:0.5 "
@@ -106,8 +114,9 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
 
 # --------------------------------------------------------------------------- batch
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from ..batch import read_goals, run_batch
+    from ..batch import check_distinct_paths, read_goals, run_batch
 
+    check_distinct_paths(args.out, args.goals)
     settings = settings_from_args(args, path=args.path)
     goals = read_goals(args.goals)
     robot = robot_from_args(args)
