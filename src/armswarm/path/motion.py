@@ -7,9 +7,10 @@ collision world once and answers two questions:
 * :meth:`MotionChecker.segment_free`, the planner's check, is *sampled*: points at most
   :data:`STEP_RAD` apart on every joint (the tree's short edges, :meth:`MotionChecker.free_prefix`)
   and, for long segments (straight lines and shortcuts, which tend to graze obstacles),
-  :data:`SAMPLE_BOUND_PER_REACH` x the reach apart in motion bound, tested in bisection order (end points, midpoint, quarter
-  points...) in one batched call that stops at the first collision, in the world with a small
-  security margin (``resolution / 2``), so that planned paths keep a little clearance. A segment
+  :data:`SAMPLE_BOUND_PER_REACH` x the reach apart in motion bound, tested in bisection order (end
+  points, midpoint, quarter points...) in one batched call that stops at the first collision, in
+  the world with a small security margin (``resolution / 2``), so that planned paths keep a little
+  clearance. A segment
   that ends at a configuration already closer than the margin to something (a goal deep in a
   shelf, a start against a wall) is tested without the margin. This is what sampling-based
   planners do (OMPL, MoveIt): cheap, and a collision between samples is possible;
