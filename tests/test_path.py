@@ -383,3 +383,18 @@ def test_an_unknown_path_planner_is_refused_with_the_choices(planar5):
         aw.plan(planar5, (22, 22), path_planner="ompl:RRTConect")
     with pytest.raises(aw.InvalidInputError, match="path_planner"):
         aw.plan(planar5, (22, 22), path_planner="rrt")
+
+
+def test_a_rung_hint_changes_the_cost_of_the_ladder_not_its_answer(planar5, rng):
+    motion = MotionChecker(planar5.collision_world(aw.paper_scene(2)))
+    Q = rng.uniform(planar5.lower, planar5.upper, size=(300, 5))
+    plain = motion.rung_of(Q)
+    assert (plain < 0).any() and (plain == motion.margins[0]).any() and (plain == motion.margins[-1]).any()
+    for hint in (rng.choice([*motion.margins, 0.0, 1e-9], size=len(Q)), np.full(len(Q), motion.margins[-1])):
+        np.testing.assert_array_equal(motion.rung_of(Q, hint=hint), plain)
+    # and each rung is right: free at its margin, colliding at the next coarser one
+    for k, margin in enumerate(motion.margins):
+        at = plain == margin
+        assert not motion._rungs[k].collide(planar5.to_pinocchio(Q[at])).any()
+        if k > 0:
+            assert motion._rungs[k - 1].collide(planar5.to_pinocchio(Q[at])).all()

@@ -129,23 +129,41 @@ class MotionChecker:
         return samples[: int(np.argmax(hit)) if hit.any() else n]
 
     # ----------------------------------------------------------------- proven (certification)
-    def rung_of(self, Q: np.ndarray) -> np.ndarray:
+    def rung_of(self, Q: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
         """Each configuration's rung: no motion of smaller bound from it collides. The largest margin
         of the ladder at which it is free; below the finest, half its exact clearance (link-link
         pairs move relative to each other at twice the bound); -1 where it collides. ``Q``: (S, nq),
-        finite and inside the limits (unchecked)."""
+        finite and inside the limits (unchecked). ``hint``: (S,) a guess of each rung (its
+        neighbours' on a segment): the ladder is climbed from there, up while free, down while not,
+        which takes two collision checks when the guess is right instead of one per rung above it."""
         Qp = self._to_pinocchio(np.asarray(Q, dtype=float))
-        out = np.zeros(len(Qp))
+        margins, rungs = self.margins, len(self.margins)
+        start = np.zeros(len(Qp), dtype=np.intp) if hint is None else \
+            np.clip(np.searchsorted(-margins, -np.asarray(hint, dtype=float)), 0, rungs - 1)
+        best = np.full(len(Qp), rungs, dtype=np.intp)  # the free rung found so far (rungs = none yet)
+        lowest_hit = np.full(len(Qp), -1, dtype=np.intp)  # the coarsest rung found to collide so far
+        at = start.copy()
         todo = np.arange(len(Qp))
-        for margin, world in zip(self.margins, self._rungs):
-            if not len(todo):
-                return out
-            hit = world.collide(Qp[todo])
-            out[todo[~hit]] = margin
-            todo = todo[hit]
-        if len(todo):
-            clearance = self.world.distance(Qp[todo])
-            out[todo] = np.where(clearance > 0, 0.5 * clearance, -1.0)
+        while len(todo):
+            hit = np.empty(len(todo), dtype=bool)
+            for k in np.unique(at[todo]):
+                sel = at[todo] == k
+                hit[sel] = self._rungs[k].collide(Qp[todo[sel]])
+            idx = todo
+            free = ~hit
+            best[idx[free]] = np.minimum(best[idx[free]], at[idx[free]])
+            lowest_hit[idx[hit]] = np.maximum(lowest_hit[idx[hit]], at[idx[hit]])
+            # free: climb (a coarser rung) unless the one above is known to collide or this is the top
+            up = free & (at[idx] > 0) & (lowest_hit[idx] < at[idx] - 1)
+            down = hit & (at[idx] < rungs - 1) & (best[idx] == rungs)  # colliding and nothing free yet
+            at[idx[up]] -= 1
+            at[idx[down]] += 1
+            todo = idx[up | down]
+        out = np.where(best < rungs, margins[np.minimum(best, rungs - 1)], 0.0)
+        below = np.flatnonzero(best == rungs)  # collides at the finest rung: exact clearance decides
+        if len(below):
+            clearance = self.world.distance(Qp[below])
+            out[below] = np.where(clearance > 0, 0.5 * clearance, -1.0)
         return out
 
     def prove(self, A: np.ndarray, B: np.ndarray, *, max_points: int = 200_000) -> tuple[np.ndarray, int]:
@@ -178,7 +196,7 @@ class MotionChecker:
             new_lo = lo[piece] + (j / parts[piece])[:, None] * (hi[piece] - lo[piece])
             # the new points: the upper ends of all but the last part of each old piece
             upper = new_lo[1:][~last[:-1]]
-            r_upper = self.rung_of(upper)
+            r_upper = self.rung_of(upper, hint=np.minimum(r_lo, r_hi)[piece[:-1][~last[:-1]]])
             used += len(upper)
             new_hi = np.empty_like(new_lo)
             new_hi[~last], new_hi[last] = upper, hi
