@@ -183,26 +183,40 @@ def test_collision_margin_counts_near_contacts(planar5, rng):
         planar5.in_collision(Q[0], scene, margin=-1)
 
 
-def test_when_rrt_finds_no_path_to_one_goal_configuration_it_tries_the_next(planar5, monkeypatch):
+def test_rrt_grows_from_several_goal_configurations_at_once_and_then_from_spares(planar5, monkeypatch):
     import armswarm.path.goals as goals_module
     from armswarm.path import PathResult
 
-    real, goals = goals_module.plan_path, []
+    real, calls = goals_module.plan_path, []
 
-    def first_attempt_fails(motion, start, goal, rng, **kw):
-        goals.append(np.array(goal))
-        if len(goals) == 1:
+    def first_search_fails(motion, start, goal, rng, **kw):
+        calls.append(np.atleast_2d(goal).copy())
+        if len(calls) == 1:
             return PathResult(None, "none", 0.0, 0.0, 7, 0.0, "RRT-Connect found no collision-free path in 7 iterations")
         return real(motion, start, goal, rng, **kw)
 
-    monkeypatch.setattr(goals_module, "plan_path", first_attempt_fails)
+    monkeypatch.setattr(goals_module, "plan_path", first_search_fails)
     start = np.radians([-67.1, 86.1, 85.7, 74.3, 51.4])  # behind obstacle 1: no straight segment
     p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=start, seed=0, strategy="swarm")
     assert p.success and p.path_info.method == "rrt-connect"
-    assert len(goals) == 2 and np.linalg.norm(goals[0] - goals[1]) > 1e-3  # another goal configuration
-    assert "(the second goal configuration tried)" in p.path_info.message
-    np.testing.assert_array_equal(p.q, goals[1])
+    assert len(calls) == 2
+    first, spares = calls
+    assert len(first) >= 2  # the search's distinct answers, all roots of one goal tree
+    assert min(np.linalg.norm(a - b) for a in first for b in spares) > 1e-3  # spares are other configurations
+    assert any(np.array_equal(p.q, g) for g in spares)  # the path ends at one of them
+    np.testing.assert_array_equal(p.path[-1], p.q)
     assert p.path_info.iterations > 7
+    for g in (*first, *spares):  # every root meets the goal
+        assert np.linalg.norm(planar5.fk(g)[:2] - np.array([22.0, 22.0])) <= 0.1 + 1e-9
+
+
+def test_a_goal_tree_with_several_roots_ends_the_path_at_one_of_them(planar5):
+    scene = aw.paper_scene(2)
+    motion = MotionChecker(planar5.collision_world(scene))
+    goals = np.array([aw.plan(planar5, (22, 22), scene, seed=s, path=False).q for s in range(3)])
+    result = plan_path(motion, START_BEHIND_OBSTACLE_1, goals, np.random.default_rng(0))
+    assert result.certified and any(np.array_equal(result.path[-1], g) for g in goals)
+    assert all(free_2d(q) for q in dense(result.path))
 
 
 def test_segment_samples_come_in_bisection_order_and_the_batch_stops_at_a_collision(planar5, rng):

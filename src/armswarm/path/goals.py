@@ -1,10 +1,11 @@
 """Which goal configuration to go to: the nearest that a straight segment reaches, else RRT-Connect to
-the nearest, then to the next ones when it finds no path (the goal may sit in a pocket).
+any of the nearest ones at once (a goal may sit in a pocket that another avoids).
 
-The candidates are the swarm's best answer and its other distinct answers (nearest to the start
-first); each is polished only when it is chosen and kept only if it still meets the goal. When
-RRT-Connect finds no path to the first candidates, spares (free members farther from the goal,
-polished) are tried too, up to :data:`RRT_GOAL_ATTEMPTS` in all, within one time budget.
+The candidates are the search's best answer and its other distinct answers (nearest to the start
+first); each is polished only when it is used and kept only if it still meets the goal. The goal
+tree of RRT-Connect grows from up to :data:`RRT_GOAL_ATTEMPTS` of them at once; when it finds no
+path, spares (free members farther from the goal, polished) get one more search, within the same
+time budget.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from .motion import MotionChecker
 from .ompl_backend import plan_path_ompl
 from .rrt import PathResult, plan_path, straight_if_free, straight_path
 
-# RRT-Connect tries at most this many goal configurations, nearest first.
+# The goal tree of RRT-Connect grows from at most this many goal configurations, nearest first.
 RRT_GOAL_ATTEMPTS = 3
 
 
@@ -58,43 +59,41 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
             if q is not None and straight_if_free(motion, start, q):
                 return q, straight_path(start, q, time.perf_counter() - t0)
 
-    def goal_configurations() -> Iterator[np.ndarray]:
-        tried: list[np.ndarray] = []
+    def distinct(candidates: Iterator[np.ndarray], tried: list[np.ndarray], count: int) -> list[np.ndarray]:
+        """Up to ``count`` finished candidates, none within DISTINCT_RAD of another or of ``tried``
+        (polishing two members may reach the same configuration: the swarm's own best, say)."""
+        out: list[np.ndarray] = []
+        for q in map(finished, candidates):
+            if q is not None and all(np.linalg.norm(q - t) > DISTINCT_RAD for t in [*tried, *out]):
+                out.append(q)
+                if len(out) == count:
+                    break
+        return out
 
-        def candidates() -> Iterator[np.ndarray]:
-            yield from by_distance
-            yield from sorted(spares(), key=distance)
-
-        for q in map(finished, candidates()):
-            # polishing two members may reach the same configuration (the swarm's own best, say)
-            if q is not None and all(np.linalg.norm(q - t) > DISTINCT_RAD for t in tried):
-                tried.append(q)
-                yield q
-
-    def search(target: np.ndarray, left_s: float) -> PathResult:
+    def search(targets: list[np.ndarray], left_s: float) -> PathResult:
         if planner is None:
-            return plan_path(motion, start, target, rng, max_iter=max_iter, time_budget_s=left_s, straight_first=False)
-        return plan_path_ompl(motion, start, target, rng, planner, time_budget_s=left_s)
+            return plan_path(motion, start, np.array(targets), rng, max_iter=max_iter, time_budget_s=left_s,
+                             straight_first=False)
+        return plan_path_ompl(motion, start, np.array(targets), rng, planner, time_budget_s=left_s)
 
-    goals = goal_configurations()
-    first = target = next(goals)
-    found = search(target, max(budget_s - (time.perf_counter() - t0), 0.0))
-    attempts, iterations = 1, found.iterations
-    while found.path is None and attempts < RRT_GOAL_ATTEMPTS:
-        nxt = next(goals, None)
-        left_s = budget_s - (time.perf_counter() - t0)
-        if nxt is None or left_s <= 0:
-            break
-        target = nxt
-        found = search(target, left_s)
-        attempts, iterations = attempts + 1, iterations + found.iterations
-    if attempts > 1:
-        note = (f"the {_ordinal(attempts)} goal configuration tried" if found.path is not None
-                else f"also tried {attempts - 1} other goal configuration{'s' if attempts > 2 else ''}")
-        found = dataclasses.replace(found, iterations=iterations, time_s=time.perf_counter() - t0,
-                                    message=f"{found.message} ({note})")
-    return (target if found.path is not None else first), found
-
-
-def _ordinal(n: int) -> str:
-    return {1: "first", 2: "second", 3: "third"}.get(n, f"{n}th")
+    roots = distinct(iter(by_distance), [], RRT_GOAL_ATTEMPTS)
+    if not roots:
+        return q_best, PathResult(None, "none", float("nan"), float("nan"), 0, time.perf_counter() - t0,
+                                  "no goal configuration survived the polish")
+    found = search(roots, max(budget_s - (time.perf_counter() - t0), 0.0))
+    attempts = 1
+    left_s = budget_s - (time.perf_counter() - t0)
+    if found.path is None and left_s > 0:
+        spare_roots = distinct(iter(sorted(spares(), key=distance)), roots, RRT_GOAL_ATTEMPTS)
+        if spare_roots:
+            iterations = found.iterations
+            found = search(spare_roots, left_s)
+            found = dataclasses.replace(found, iterations=iterations + found.iterations)
+            attempts, roots = 2, spare_roots
+    if found.path is None:
+        if attempts > 1:
+            found = dataclasses.replace(found, time_s=time.perf_counter() - t0, message=(
+                f"{found.message} (to any of {len(roots)} spare goal configurations, after the search's own)"))
+        return q_best, found
+    reached = found.path[-1]
+    return reached, dataclasses.replace(found, time_s=time.perf_counter() - t0)

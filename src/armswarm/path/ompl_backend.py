@@ -51,7 +51,8 @@ def planner_name(path_planner: str) -> str | None:
 
 def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator,
                    planner: str, *, time_budget_s: float = 20.0) -> PathResult:
-    """A proven collision-free path start -> goal found by OMPL's ``planner`` (module docstring)."""
+    """A proven collision-free path start -> goal found by OMPL's ``planner`` (module docstring);
+    ``goal``: (nq,) or (G, nq) goal configurations of which any will do (OMPL's ``GoalStates``)."""
     if not ompl_available():
         raise InvalidInputError("path_planner='ompl:...' needs OMPL's Python bindings: pip install 'armswarm[ompl]'")
     from ompl import base as ob
@@ -83,10 +84,17 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
     setup.setStateValidityChecker(valid)
     information = setup.getSpaceInformation()
     information.setStateValidityCheckingResolution(min(1.0, motion.step_rad / space.getMaximumExtent()))
-    a, b = space.allocState(), space.allocState()
+    a = space.allocState()
     for j in range(n):
-        a[j], b[j] = float(start[j]), float(goal[j])
-    setup.setStartAndGoalStates(a, b)
+        a[j] = float(start[j])
+    setup.setStartState(a)
+    goals = ob.GoalStates(information)
+    for g in np.atleast_2d(goal):
+        b = space.allocState()
+        for j in range(n):
+            b[j] = float(g[j])
+        goals.addState(b)
+    setup.setGoal(goals)
     setup.setPlanner(getattr(og, planner)(information))
     solved = setup.solve(float(time_budget_s))
     exact = bool(solved) and setup.haveExactSolutionPath()
@@ -98,7 +106,8 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
     setup.simplifySolution(max(0.0, time_budget_s - (time.perf_counter() - t0)))
     states = setup.getSolutionPath().getStates()
     smooth = np.array([[s[j] for j in range(n)] for s in states])
-    smooth[0], smooth[-1] = start, goal  # OMPL copies them; keep them bit for bit
+    ends = np.atleast_2d(goal)
+    smooth[0], smooth[-1] = start, ends[np.argmin(np.linalg.norm(ends - smooth[-1], axis=1))]  # bit for bit
     deadline = t0 + time_budget_s
     smooth, repaired, _ = _repair(motion, smooth, rng, max_iter=10_000, deadline=deadline)
     elapsed = time.perf_counter() - t0

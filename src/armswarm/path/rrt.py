@@ -44,15 +44,17 @@ def path_length(path: np.ndarray) -> float:
 
 
 class _Tree:
-    """A growing RRT tree: node array with parent indices and whether each node is within the
-    planning margin (:meth:`MotionChecker.in_margin`)."""
+    """A growing RRT tree (a forest when it has several roots): node array with parent indices and
+    whether each node is within the planning margin (:meth:`MotionChecker.in_margin`)."""
 
-    def __init__(self, root: np.ndarray, margin: bool, capacity: int):
-        self.nodes = np.empty((capacity, len(root)))
-        self.parent = np.empty(capacity, dtype=np.intp)
-        self.margin = np.empty(capacity, dtype=bool)
+    def __init__(self, roots: np.ndarray, margins: np.ndarray, capacity: int):
+        self.nodes = np.empty((max(capacity, len(roots)), roots.shape[1]))
+        self.parent = np.empty(len(self.nodes), dtype=np.intp)
+        self.margin = np.empty(len(self.nodes), dtype=bool)
         self.size = 0
-        self.add(root, -1, margin)
+        for root, margin in zip(roots, margins):
+            self.add(root, -1, bool(margin))
+        self.roots = len(roots)
 
     def nearest(self, q: np.ndarray) -> int:
         d = self.nodes[: self.size] - q
@@ -81,8 +83,10 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
                 ) -> tuple[np.ndarray | None, int]:
     """Bidirectional RRT (Kuffner & LaValle 2000) in the joint box; returns (waypoints or None, iterations).
 
-    ``step`` is the extension length in joint space (rad), default 5% of the joint box diagonal;
-    with probability ``goal_bias`` a tree extends towards the other tree's root. Each node keeps
+    ``goal`` is one configuration (nq,) or several (G, nq): the goal tree then grows from all of them
+    at once, and the path ends at whichever it reaches (``path[-1]``). ``step`` is the extension length
+    in joint space (rad), default 5% of the joint box diagonal; with probability ``goal_bias`` a tree
+    extends towards one of the other tree's roots. Each node keeps
     whether it is within the planning margin, computed once; edges from such a node are checked
     without the margin (:meth:`MotionChecker.segment_free`). After :data:`RETREAT_AFTER` iterations
     without a connection, each tree grows the :func:`~armswarm.path.retreat.retreat_chains` of its
@@ -90,7 +94,9 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
     """
     lo, hi = motion.robot.lower, motion.robot.upper
     step = 0.05 * float(np.linalg.norm(hi - lo)) if step is None else step
-    trees = [_Tree(start, motion.in_margin(start), 1024), _Tree(goal, motion.in_margin(goal), 1024)]
+    goals = np.atleast_2d(np.asarray(goal, dtype=float))
+    trees = [_Tree(start[None], [motion.in_margin(start)], 1024),
+             _Tree(goals, [motion.in_margin(g) for g in goals], 1024)]
     deadline = time.perf_counter() + time_budget_s
     in_margin, prefix = motion.in_margin, motion.free_prefix
 
@@ -117,13 +123,17 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
         if time.perf_counter() > deadline:
             return None, it
         if it == RETREAT_AFTER:
-            for tree, other in ((trees[0], goal), (trees[1], start)):
-                for chain in retreat_chains(motion, tree.nodes[0], other):
-                    parent = 0
-                    for q in chain:
-                        parent = tree.add(q, parent, in_margin(q))
+            for tree, other in ((trees[0], goals[0]), (trees[1], start)):
+                for root in range(tree.roots):
+                    for chain in retreat_chains(motion, tree.nodes[root], other):
+                        parent = root
+                        for q in chain:
+                            parent = tree.add(q, parent, in_margin(q))
         a, b = trees[(it + 1) % 2], trees[it % 2]  # alternate which tree explores
-        target = b.nodes[0] if rng.random() < goal_bias else lo + rng.random(len(lo)) * (hi - lo)
+        if rng.random() < goal_bias:
+            target = b.nodes[int(rng.integers(b.roots)) if b.roots > 1 else 0]
+        else:
+            target = lo + rng.random(len(lo)) * (hi - lo)
         ia, _ = extend(a, target)
         if ia < 0:
             continue
@@ -209,11 +219,14 @@ def plan_path(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: n
               straight_first: bool = True) -> PathResult:
     """A proven collision-free path start -> goal: the straight segment (unless the caller already
     found it blocked: ``straight_first=False``), else RRT-Connect, shortcutting, the proof and repairs
-    (module docstring)."""
+    (module docstring). ``goal``: (nq,), or (G, nq) goal configurations of which any will do (the path
+    ends at the one it reaches)."""
     t0 = time.perf_counter()
     deadline = t0 + time_budget_s
-    if straight_first and straight_if_free(motion, start, goal):
-        return straight_path(start, goal, time.perf_counter() - t0)
+    if straight_first:
+        for g in np.atleast_2d(goal):
+            if straight_if_free(motion, start, g):
+                return straight_path(start, g, time.perf_counter() - t0)
     raw, iterations = rrt_connect(motion, start, goal, rng, max_iter=max_iter, time_budget_s=time_budget_s)
     if raw is None:
         return PathResult(None, "none", math.nan, math.nan, iterations, time.perf_counter() - t0,
