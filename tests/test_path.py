@@ -412,3 +412,21 @@ def test_a_rung_hint_changes_the_cost_of_the_ladder_not_its_answer(planar5, rng)
         assert not motion._rungs[k].collide(planar5.to_pinocchio(Q[at])).any()
         if k > 0:
             assert motion._rungs[k - 1].collide(planar5.to_pinocchio(Q[at])).all()
+
+
+def test_no_path_from_a_start_at_its_limits_says_so(planar5, monkeypatch):
+    import armswarm.planner as planner_module
+    from armswarm.path import PathResult
+
+    def no_path(motion, goal, start, q_best, *args, **kw):
+        return q_best, PathResult(None, "none", 0.0, 0.0, 5, 0.0, "RRT-Connect found no collision-free path in 5 iterations")
+
+    monkeypatch.setattr(planner_module, "path_to_some_goal", no_path)
+    roomy = np.array([0.4, -0.7, -1.4, -1.5, 0.9])
+    start = np.array([0.4, -0.7, -1.4, -1.5, planar5.upper[4]])
+    assert planar5.clearance(start, aw.paper_scene(2)) > 1.0 and planar5.clearance(roomy, aw.paper_scene(2)) > 1.0
+    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=start, seed=0)
+    assert p.status == "no_path" and not p.success
+    assert "joints at their limits" in p.message and planar5.joint_names[4] in p.message
+    free = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=roomy, seed=0)
+    assert free.status == "no_path" and "limits" not in free.message  # a roomy start gets no such note

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .path import PathResult, Trajectory
-from .problem import Problem
+from .problem import Problem, joints_at_limits
 from .refine import goal_errors
 from .result import Plan
 from .search import SearchResult
@@ -64,6 +64,23 @@ def _tried(problem: Problem, found: SearchResult) -> str:
     return " and ".join(parts) or "no search"
 
 
+def _tight_start(problem: Problem) -> str:
+    """A note on a start that leaves little room (within 1% of the reach of something, or joints at
+    their limits), which is often why no path leaves it; empty otherwise."""
+    clearance = float(problem.exact.clearance(problem.start))
+    limits = joints_at_limits(problem.robot, problem.start)
+    notes = []
+    if clearance < 0.01 * problem.robot.reach:
+        notes.append(f"the start's clearance is only {clearance:.3g}")
+    if limits:
+        notes.append(f"the start has joints at their limits ({', '.join(limits)})")
+    if not notes:
+        return ""
+    states = [name for name, q in problem.robot.named_states.items() if not problem.exact.in_collision(q)]
+    hint = f"; try start={states[0]!r} or another start with more room" if states else "; try a start with more room"
+    return "; " + " and ".join(notes) + hint
+
+
 def _found_how(problem: Problem, found: SearchResult) -> str:
     if found.found_by == "given":
         return "at the given joint goal"
@@ -90,9 +107,9 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
         status, message = "converged", (f"reached the goal within {reached} ({_tolerances(problem)}) "
                                         f"collision-free {_found_how(problem, found)}{how}")
     elif goal_ok:
-        reason = "no path was planned" if path_info is None else path_info.message if path_info.path is None \
-            else "the path found failed the final clearance certification"
-        status, message = "no_path", f"a collision-free goal configuration was found but no path to it: {reason}"
+        reason = "no path was planned" if path_info is None else path_info.message
+        status, message = "no_path", (f"a collision-free goal configuration was found but no path to it: {reason}"
+                                      f"{_tight_start(problem)}")
     elif problem.beyond_reach:
         status, message = "unreachable", (f"the goal is {problem.goal_distance:.4g} from the base, farther than the "
                                           f"reach {problem.robot.reach:.4g}; the closest configuration of a local "
