@@ -1,8 +1,9 @@
 """Path planning on the paper's scenes: how often, how fast and how long (before/after shortcutting).
 
 Each run is ``plan(planar5, (22, 22), scene, start=..., seed=...)``; the measures come from
-``plan.path_info`` (RRT-Connect and shortcutting time, joint-space lengths in rad) and the final
-certification is part of every successful run.
+``plan.path_info`` (RRT-Connect, shortcutting and the collision proof, joint-space lengths in rad);
+the duration is the trajectory's (time-optimal with toppra when installed, else at rest at each
+waypoint) and the whole plan includes the goal-configuration search and the timing.
 """
 
 from __future__ import annotations
