@@ -20,6 +20,7 @@ from .problem import Problem, joints_at_limits
 from .refine import goal_errors
 from .result import Plan
 from .search import SearchResult
+from .wording import plural
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,7 @@ def _tried(problem: Problem, found: SearchResult) -> str:
     if found.local_solves:
         parts.append(f"{found.local_solves} local solve{'s' if found.local_solves > 1 else ''}")
     if found.swarm is not None:
-        parts.append(f"{found.iterations} iterations of {problem.settings.method}")
+        parts.append(f"{plural(found.iterations, 'iteration')} of {problem.settings.method}")
     return " and ".join(parts) or "no search"
 
 
@@ -88,7 +89,7 @@ def _found_how(problem: Problem, found: SearchResult) -> str:
         return "by a local solve from the start"
     if found.found_by == "seeds":
         return f"by local solves from seeds ({found.local_solves} solves)"
-    return f"after {found.iterations} iterations" + ("" if not found.local_solves else
+    return f"after {plural(found.iterations, 'iteration')}" + ("" if not found.local_solves else
                                                         f" of the swarm ({found.local_solves} local solves first)")
 
 

@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..wording import plural
 from .motion import MotionChecker
 from .rrt import PathResult, _repair, path_length
 
@@ -115,7 +116,7 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
         return PathResult(None, "none", path_length(raw), math.nan, 0, elapsed,
                           f"OMPL {planner} found a path, but a segment of it failed the collision proof after "
                           "re-planning")
-    note = f", {repaired} segment{'s' if repaired != 1 else ''} re-planned for the proof" if repaired else ""
+    note = f", {plural(repaired, 'segment')} re-planned for the proof" if repaired else ""
     return PathResult(smooth, f"ompl:{planner}", path_length(raw), path_length(smooth), 0, elapsed,
                       f"OMPL {planner} path, {len(raw)} -> {len(smooth)} waypoints after simplification{note}",
                       certified=True)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..wording import plural
 from .motion import MotionChecker
 from .retreat import retreat_chains
 
@@ -230,7 +231,7 @@ def plan_path(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: n
     raw, iterations = rrt_connect(motion, start, goal, rng, max_iter=max_iter, time_budget_s=time_budget_s)
     if raw is None:
         return PathResult(None, "none", math.nan, math.nan, iterations, time.perf_counter() - t0,
-                          f"RRT-Connect found no collision-free path in {iterations} iterations "
+                          f"RRT-Connect found no collision-free path in {plural(iterations, 'iteration')} "
                           f"({time.perf_counter() - t0:.2f} s)")
     smooth = shortcut(motion, raw, rng, attempts=shortcut_attempts)
     smooth, repaired, extra = _repair(motion, smooth, rng, max_iter=max_iter, deadline=deadline)
@@ -238,11 +239,11 @@ def plan_path(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: n
     elapsed = time.perf_counter() - t0
     if smooth is None:
         return PathResult(None, "none", path_length(raw), math.nan, iterations, elapsed,
-                          f"RRT-Connect found a path in {iterations} iterations, but a segment of it failed the "
+                          f"RRT-Connect found a path in {plural(iterations, 'iteration')}, but a segment of it failed the "
                           f"collision proof {REPAIR_ROUNDS} times after re-planning")
-    note = f", {repaired} segment{'s' if repaired != 1 else ''} re-planned for the proof" if repaired else ""
+    note = f", {plural(repaired, 'segment')} re-planned for the proof" if repaired else ""
     return PathResult(smooth, "rrt-connect", path_length(raw), path_length(smooth), iterations, elapsed,
-                      f"RRT-Connect path after {iterations} iterations, {len(raw)} -> {len(smooth)} waypoints "
+                      f"RRT-Connect path after {plural(iterations, 'iteration')}, {len(raw)} -> {len(smooth)} waypoints "
                       f"after shortcutting{note}", certified=True)
 
 
