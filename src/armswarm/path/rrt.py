@@ -239,12 +239,12 @@ def plan_path(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: n
     elapsed = time.perf_counter() - t0
     if smooth is None:
         return PathResult(None, "none", path_length(raw), math.nan, iterations, elapsed,
-                          f"RRT-Connect found a path in {plural(iterations, 'iteration')}, but a segment of it failed the "
-                          f"collision proof {REPAIR_ROUNDS} times after re-planning")
+                          f"RRT-Connect found a path in {plural(iterations, 'iteration')}, but a segment of it "
+                          f"failed the collision proof {REPAIR_ROUNDS} times after re-planning")
     note = f", {plural(repaired, 'segment')} re-planned for the proof" if repaired else ""
     return PathResult(smooth, "rrt-connect", path_length(raw), path_length(smooth), iterations, elapsed,
-                      f"RRT-Connect path after {plural(iterations, 'iteration')}, {len(raw)} -> {len(smooth)} waypoints "
-                      f"after shortcutting{note}", certified=True)
+                      f"RRT-Connect path after {plural(iterations, 'iteration')}, {len(raw)} -> {len(smooth)} "
+                      f"waypoints after shortcutting{note}", certified=True)
 
 
 def _repair(motion: MotionChecker, path: np.ndarray, rng: np.random.Generator, *, max_iter: int,
