@@ -82,17 +82,23 @@ def parse_start(robot: Robot, start: Any) -> np.ndarray:
     string one of ``robot.named_states`` (the SRDF's ``group_state``s)."""
     if start is None:
         return np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
-    if isinstance(start, str):
-        start = named_state(robot, start)
+    return parse_configuration(robot, start, "start")
+
+
+def parse_configuration(robot: Robot, value: Any, what: str) -> np.ndarray:
+    """A configuration given by a user (``what`` names it in errors) as (nq,) finite, inside the limits;
+    a string is one of ``robot.named_states``."""
+    if isinstance(value, str):
+        value = named_state(robot, value, what)
     expected = f"{robot.nq} finite joint values for {robot.name!r}"
-    arr = checks.real_array(start, "start", expected)
+    arr = checks.real_array(value, what, expected)
     if arr.shape != (robot.nq,):
-        raise InvalidInputError(f"start must be {robot.nq} finite joint values for {robot.name!r}, got {start!r}")
+        raise InvalidInputError(f"{what} must be {expected}, got {checks.short_repr(value)}")
     outside = np.flatnonzero((arr < robot.lower) | (arr > robot.upper))
     if len(outside):
         details = ", ".join(f"{robot.joint_names[i]}={arr[i]:.4g} not in [{robot.lower[i]:.4g}, {robot.upper[i]:.4g}]"
                             for i in outside)
-        raise InvalidInputError(f"start is outside the joint limits: {details}")
+        raise InvalidInputError(f"{what} is outside the joint limits: {details}")
     return arr
 
 
@@ -214,23 +220,5 @@ def check_start_free(problem: Problem) -> None:
 
 
 def parse_goal_configuration(robot: Robot, goal: Any) -> np.ndarray:
-    """A :class:`~armswarm.goal.JointGoal`'s configuration as (nq,) finite, inside the limits (a
-    string: one of ``robot.named_states``)."""
-    value = named_state(robot, goal.q, "joint goal") if isinstance(goal.q, str) else goal.q
-    arr = np.asarray(value, dtype=float) if _is_numeric(value) else None
-    if arr is None or arr.shape != (robot.nq,) or not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"a joint goal must be {robot.nq} finite joint values for {robot.name!r}, "
-                                f"got {goal.q!r}")
-    outside = np.flatnonzero((arr < robot.lower) | (arr > robot.upper))
-    if len(outside):
-        details = ", ".join(f"{robot.joint_names[i]}={arr[i]:.4g} not in [{robot.lower[i]:.4g}, {robot.upper[i]:.4g}]"
-                            for i in outside)
-        raise InvalidInputError(f"the joint goal is outside the joint limits: {details}")
-    return arr
-
-
-def _is_numeric(value: Any) -> bool:
-    try:
-        return np.asarray(value).dtype.kind in "iuf"
-    except (TypeError, ValueError):
-        return False
+    """A :class:`~armswarm.goal.JointGoal`'s configuration (:func:`parse_configuration`)."""
+    return parse_configuration(robot, goal.q, "the joint goal")
