@@ -370,14 +370,3 @@ class CollisionWorld:
             pin.computeDistances(model, data, geometry, gdata, q)
             out[s] = [r.min_distance for r in gdata.distanceResults]
         return out
-
-    def obstacle_and_self_clearance(self, q_pin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(S, model.nq) -> (link-obstacle clearance above the padding, self-collision clearance),
-        each (S,), ``inf`` where there are no such pairs."""
-        if self.n_pairs == 0:
-            return np.full(len(q_pin), np.inf), np.full(len(q_pin), np.inf)
-        d = self.pair_distances(q_pin) - self._pair_padding
-        inf = np.full(len(q_pin), np.inf)
-        obstacle = d[:, ~self._is_self_pair].min(axis=1) if (~self._is_self_pair).any() else inf
-        self_ = d[:, self._is_self_pair].min(axis=1) if self._is_self_pair.any() else inf
-        return obstacle, self_
