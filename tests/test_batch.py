@@ -188,11 +188,11 @@ def test_batch_command_summary_exit_codes_and_path_option(tmp_path, capsys):
     assert info.value.code == 2
 
 
-def test_the_clearance_column_is_rounded_to_a_millionth_of_the_reach(full_run, planar5, scene):
+def test_the_clearance_column_is_rounded_to_1e_5_of_the_reach(full_run, planar5, scene):
     from armswarm.batch import round_clearance
 
-    for r in read_rows(full_run[0]):  # reach 50: 5e-5 units, so 5 decimals
+    for r in read_rows(full_run[0]):  # reach 50: 5e-4 units, so 4 decimals
         q = [float(r[f"q{i}"]) for i in range(5)]
-        assert r["clearance"] == repr(round(float(planar5.clearance(q, scene)), 5))
-    assert round_clearance(1.2345678901234567, 1.0) == 1.234568 and round_clearance(math.inf, 50.0) == math.inf
+        assert r["clearance"] == repr(round(float(planar5.clearance(q, scene)), 4))
+    assert round_clearance(1.2345678901234567, 1.0) == 1.23457 and round_clearance(math.inf, 50.0) == math.inf
     assert repr(round_clearance(-1e-9, 50.0)) == "0.0"

@@ -20,7 +20,7 @@ or the length unit for prismatic joints), also for a failed goal (its best try),
 so a reader can pick a joint by name or by position (``q_<name>`` for every joint when some joint's
 name is also one of these columns). ``error`` is the tip's distance to the goal after the polish,
 ``rotation_error`` the orientation error (rad), ``clearance`` the configuration's minimum signed
-distance to obstacles and itself (``inf`` with no obstacle), rounded to a millionth of the reach
+distance to obstacles and itself (``inf`` with no obstacle), rounded to 1e-5 of the reach
 (:func:`round_clearance`: the same on every backend); ``time_s`` the plan's wall time [s]; ``seed``
 the plan's seed. With ``path=True`` (``--path``) ``success`` also requires a certified collision-free
 path from the start configuration, and ``path_waypoints`` / ``duration_s`` describe it; the default
@@ -311,11 +311,12 @@ class Solution:
 
 
 #: The clearance column is rounded to about this fraction of the robot's reach. Robot.clearance of one
-#: configuration differs by ~1e-9 of its value between processes (we measured it depending on which
-#: collision worlds the process built before, with the same geometry, placements and requests), so
-#: unrounded rows would differ between backends; at a millionth of the reach (1e-5 units for the paper's
-#: arm, 1 um for a Panda) two processes round to different values about once in 10^5 rows.
-CLEARANCE_RESOLUTION_PER_REACH = 1e-6
+#: configuration differs by ~1e-9 of its value between processes (measured: it depends on which collision
+#: worlds the process built and queried before, with the same geometry, placements and requests; not on
+#: coal's GJK tolerance or warm start), so unrounded rows would differ between backends. At 1e-5 of the
+#: reach (1e-4 units for the paper's arm, 10 um for a Panda) two processes still round to different
+#: values now and then: about once in 10^5 rows (a 1e-9 difference against a 1e-4 step).
+CLEARANCE_RESOLUTION_PER_REACH = 1e-5
 
 
 def round_clearance(value: float, reach: float) -> float:
