@@ -223,12 +223,34 @@ def test_a_world_at_the_obstacle_limit_is_exact_and_one_more_is_refused():
     from armswarm.collision import MAX_OBSTACLE_PIECES, CollisionWorld
 
     robot = aw.load_robot("planar5")  # links along +x at q = 0, reach 50
-    grid = [aw.Box((0.5, 0.5, 0.5), (-200.0 - 2 * (i % 40), -200.0 - 2 * (i // 40), 0.0))
-            for i in range(MAX_OBSTACLE_PIECES - 1)]  # far from the arm
+    # a grid of small boxes within reach, below the x axis (clear of the arm along +x and along +y)
+    grid = [aw.Box((0.2, 0.2, 0.2), (-20.0 + 0.8 * (i % 50), -40.0 + 0.8 * (i // 50), 0.0))
+            for i in range(MAX_OBSTACLE_PIECES - 1)]
     near = aw.Box((1.0, 1.0, 1.0), (45.0, 0.0, 0.0))  # on the last link at q = 0
     world = CollisionWorld(robot, aw.Scene((*grid, near)))
+    assert world.n_left_out == 0
     up = np.array([1.5, 0.0, 0.0, 0.0, 0.0])  # the arm along +y, away from both
     assert world.in_collision(np.zeros(5)) and not world.in_collision(up)
     assert world.colliding_pairs(np.zeros(5)) == [("link5_0", f"obstacle:box{MAX_OBSTACLE_PIECES - 1}:0")]
     with pytest.raises(aw.SceneError, match=f"a collision world holds at most {MAX_OBSTACLE_PIECES:,}"):
-        CollisionWorld(robot, aw.Scene((*grid, near, aw.Sphere(1.0, (-300.0, 300.0, 0.0)))))
+        CollisionWorld(robot, aw.Scene((*grid, near, aw.Sphere(0.1, (-35.0, -20.0, 0.0)))))
+
+
+def test_obstacles_beyond_the_arms_reach_are_left_out_and_the_rest_is_exact():
+    from armswarm.collision import CollisionWorld
+
+    robot = aw.load_robot("planar5")  # reach 50: no point of the arm is ever farther from the origin
+    rng = np.random.default_rng(0)
+    far = [aw.Box((1.0, 1.0, 1.0), tuple(rng.uniform(60.0, 900.0, 3) * rng.choice([-1, 1], 3)))
+           for _ in range(5000)]  # thousands of boxes, all out of reach: the world builds in linear time
+    edge = aw.Box((2.0, 2.0, 2.0), (50.5, 0.0, 0.0))  # its near face at 49.5: the stretched arm's tip touches it
+    world = CollisionWorld(robot, aw.Scene((*far, edge)))
+    assert world.n_left_out == 5000 and len(world.obstacle_of_geom) == 1
+    assert world.in_collision(np.zeros(5)) and not world.in_collision(np.array([0.5, 0, 0, 0, 0]))
+    # an independent check of the leaving out: every far box is farther from the origin than the reach
+    for box in far:
+        lo = np.abs(np.array(box.center)) - 0.5 * np.array(box.size)
+        assert np.linalg.norm(np.maximum(lo, 0.0)) > robot.workspace_radius
+    assert robot.workspace_radius == pytest.approx(50.0)
+    p = aw.plan(robot, (22, 22), aw.Scene((*far, *aw.paper_scene(2))), seed=0, path=False)
+    assert p.success

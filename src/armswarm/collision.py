@@ -34,10 +34,10 @@ import pinocchio as pin
 from .errors import InvalidInputError, SceneError
 from .scene import Scene
 
-# The most obstacle pieces (coal geometries) a world is built with. Pinocchio's GeometryModel resizes an
-# N x N table with every geometry added, so building N pieces costs O(N^3) time and O(N^2) memory:
-# measured (planar5, 2 shared cores) 0.09 s for 500, 0.4 s for 1,000, 7 s for 2,000; the issue's machine
-# 36-54 s for 4,000. A linear build needs the obstacles outside Pinocchio's GeometryModel.
+# The most obstacle pieces (coal geometries) within the arm's reach a world is built with. Pinocchio's
+# GeometryModel resizes an N x N table with every geometry added, so building N pieces costs O(N^3)
+# time and O(N^2) memory: measured (planar5, 2 shared cores) 0.09 s for 500, 0.4 s for 1,000, 7 s for
+# 2,000. Pieces beyond the arm's reach are left out first, in time linear in the scene's size.
 MAX_OBSTACLE_PIECES = 2000
 # Below this many configurations a second thread costs more to start than it saves (BENCHMARKS.md).
 PARALLEL_MIN_BATCH = 16
@@ -57,6 +57,17 @@ def _boxes_have_volume(geometry: pin.GeometryModel) -> bool:
         if not np.all(np.asarray(box.max_) - np.asarray(box.min_) > 0):
             return False
     return True
+
+
+def _distance_from_origin(shape: Any, placement: pin.SE3) -> float:
+    """A lower bound on how far a coal shape at ``placement`` is from the world origin (its world box)."""
+    shape.computeLocalAABB()
+    box = shape.aabb_local
+    lo, hi = np.asarray(box.min_), np.asarray(box.max_)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    world = corners @ np.asarray(placement.rotation).T + np.asarray(placement.translation)
+    gap = np.maximum(0.0, np.maximum(world.min(axis=0), -world.max(axis=0)))
+    return float(np.linalg.norm(gap))
 
 
 def default_threads() -> int:
@@ -135,6 +146,7 @@ def drop_touching_pairs(
 class ArmModel(Protocol):
     """What a collision world needs of its robot (:class:`armswarm.Robot` provides it)."""
 
+    workspace_radius: float
     model: pin.Model
     collision_model: pin.GeometryModel
     self_pair_indices: list[tuple[int, int]]
@@ -189,18 +201,23 @@ class CollisionWorld:
             geometry.addGeometryObject(obj)
         self.n_robot_geoms = robot_geometry.ngeoms
         self.obstacle_of_geom: dict[int, int] = {}
-        pieces = sum(len(obstacle.pieces()) for obstacle in scene.obstacles)
-        if pieces > MAX_OBSTACLE_PIECES:
-            raise SceneError(f"the scene has {pieces:,} obstacle pieces (boxes, spheres, capsules, convex parts of "
-                             f"prisms, meshes); a collision world holds at most {MAX_OBSTACLE_PIECES:,}: merge small "
-                             "obstacles into larger ones, or keep only those within the arm's reach")
+        # pieces that no point of the arm can come near (farther from the world origin than the arm's
+        # workspace radius plus the margins) are left out: they can never collide, and at most
+        # MAX_OBSTACLE_PIECES pieces fit in a world
+        horizon = robot.workspace_radius + 2.0 * self.margin + self.padding
         names = scene.obstacle_names()
-        for index, obstacle in enumerate(scene.obstacles):
-            for k, (shape, placement) in enumerate(obstacle.pieces()):
-                gid = geometry.addGeometryObject(
-                    pin.GeometryObject(f"obstacle:{names[index]}:{k}", 0, 0, placement, shape)
-                )
-                self.obstacle_of_geom[gid] = index
+        kept = [(index, k, shape, placement) for index, obstacle in enumerate(scene.obstacles)
+                for k, (shape, placement) in enumerate(obstacle.pieces())
+                if _distance_from_origin(shape, placement) <= horizon]
+        self.n_left_out = sum(len(obstacle.pieces()) for obstacle in scene.obstacles) - len(kept)
+        if len(kept) > MAX_OBSTACLE_PIECES:
+            raise SceneError(f"the scene has {len(kept):,} obstacle pieces (boxes, spheres, capsules, convex parts of "
+                             f"prisms, meshes) within the arm's reach ({robot.workspace_radius:.4g} of the world "
+                             f"origin); a collision world holds at most {MAX_OBSTACLE_PIECES:,}: merge small obstacles "
+                             "into larger ones")
+        for index, k, shape, placement in kept:
+            gid = geometry.addGeometryObject(pin.GeometryObject(f"obstacle:{names[index]}:{k}", 0, 0, placement, shape))
+            self.obstacle_of_geom[gid] = index
         for a, b in robot.self_pair_indices if self.self_collision else ():
             geometry.addCollisionPair(pin.CollisionPair(a, b))
         for a in range(self.n_robot_geoms):

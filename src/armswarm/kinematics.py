@@ -79,6 +79,32 @@ class KinematicChain:
         """Number of joints from the root to ``joint_id`` (0 for the universe)."""
         return len(chain_to(self.model, joint_id))
 
+    def _geometry_items(self, geometry: pin.GeometryModel) -> list[tuple[int, float]]:
+        """(parent joint, bound on the distance from that joint's origin) of every collision geometry
+        (its bounding sphere) and of the tip."""
+        items = []
+        for obj in geometry.geometryObjects:
+            obj.geometry.computeLocalAABB()
+            radius = float(obj.geometry.aabb_radius) + float(np.linalg.norm(obj.geometry.aabb_center))
+            items.append((obj.parentJoint, float(np.linalg.norm(obj.placement.translation)) + radius))
+        tip = self.model.frames[self.tip_frame_id]
+        items.append((tip.parentJoint, float(np.linalg.norm(tip.placement.translation))))
+        return items
+
+    def workspace_radius(self, geometry: pin.GeometryModel) -> float:
+        """A bound on the distance from the world origin of any point of the arm (its collision geometry
+        and tip), whatever the configuration: link lengths and prismatic travel up to the universe."""
+        model, best = self.model, 0.0
+        for joint, dist in self._geometry_items(geometry):
+            total, k = dist, joint
+            while k:
+                total += self._link_bound(k)
+                if is_prismatic(model.joints[k]):
+                    total += float(self._travel[model.joints[k].idx_v])
+                k = model.parents[k]
+            best = max(best, total)
+        return best
+
     def motion_radii(self, geometry: pin.GeometryModel) -> np.ndarray:
         """(nq,) per joint, how far a unit joint motion can move any point of the arm (length unit / rad).
 
@@ -88,13 +114,7 @@ class KinematicChain:
         prismatic travel; for a prismatic joint it is 1.
         """
         model = self.model
-        items: list[tuple[int, float]] = []  # (parent joint, distance bound from that joint's origin)
-        for obj in geometry.geometryObjects:
-            obj.geometry.computeLocalAABB()
-            radius = float(obj.geometry.aabb_radius) + float(np.linalg.norm(obj.geometry.aabb_center))
-            items.append((obj.parentJoint, float(np.linalg.norm(obj.placement.translation)) + radius))
-        tip = model.frames[self.tip_frame_id]
-        items.append((tip.parentJoint, float(np.linalg.norm(tip.placement.translation))))
+        items = self._geometry_items(geometry)
         radii = np.zeros(model.nv)
         for jid in range(1, model.njoints):
             iv = model.joints[jid].idx_v

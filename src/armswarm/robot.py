@@ -301,6 +301,12 @@ class Robot:
         return radii
 
     @functools.cached_property
+    def workspace_radius(self) -> float:
+        """No point of the arm's collision geometry (or its tip) is ever farther than this from the world
+        origin (:meth:`KinematicChain.workspace_radius <armswarm.kinematics.KinematicChain.workspace_radius>`)."""
+        return self.chain.workspace_radius(self.collision_model)
+
+    @functools.cached_property
     def convex_hulls(self) -> Robot:
         """This robot with each mesh collision geometry replaced by its convex hull (coal + qhull); built once.
 
