@@ -72,7 +72,7 @@ def test_mesh_robots_search_their_cached_hulls_and_nothing_is_written_onto_the_r
     assert problem.exact.robot is panda and problem.search is not problem.exact
     added = set(vars(panda)) - before
     # only the robot's own cached properties, declared on the class
-    assert added <= {"convex_hulls", "has_meshes", "is_planar"}, added
+    assert added <= {"convex_hulls", "has_meshes", "is_planar", "workspace_radius"}, added
     hulls = panda.convex_hulls
     assert not hulls.has_meshes and hulls.convex_hulls is hulls
     assert hulls.self_collision_pairs == panda.self_collision_pairs
