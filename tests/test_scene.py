@@ -241,16 +241,19 @@ def test_obstacles_beyond_the_arms_reach_are_left_out_and_the_rest_is_exact():
 
     robot = aw.load_robot("planar5")  # reach 50: no point of the arm is ever farther from the origin
     rng = np.random.default_rng(0)
-    far = [aw.Box((1.0, 1.0, 1.0), tuple(rng.uniform(60.0, 900.0, 3) * rng.choice([-1, 1], 3)))
-           for _ in range(5000)]  # thousands of boxes, all out of reach: the world builds in linear time
+    far = [aw.Box((1.0, 1.0, 1.0), tuple(rng.uniform(110.0, 900.0, 3) * rng.choice([-1, 1], 3)))
+           for _ in range(5000)]  # thousands of boxes beyond twice the reach: the world builds in linear time
     edge = aw.Box((2.0, 2.0, 2.0), (50.5, 0.0, 0.0))  # its near face at 49.5: the stretched arm's tip touches it
-    world = CollisionWorld(robot, aw.Scene((*far, edge)))
-    assert world.n_left_out == 5000 and len(world.obstacle_of_geom) == 1
+    beyond = aw.Box((2.0, 2.0, 2.0), (99.0, 0.0, 0.0))  # out of reach but within twice it: kept for clearances
+    world = CollisionWorld(robot, aw.Scene((*far, edge, beyond)))
+    assert world.n_left_out == 5000 and len(world.obstacle_of_geom) == 2
     assert world.in_collision(np.zeros(5)) and not world.in_collision(np.array([0.5, 0, 0, 0, 0]))
-    # an independent check of the leaving out: every far box is farther from the origin than the reach
+    alone = CollisionWorld(robot, aw.Scene((beyond,)), self_collision=False)
+    assert alone.clearance(np.zeros(5)) == pytest.approx(98.0 - 50.0)  # the stretched tip to its near face
+    # an independent check of the leaving out: every far box is farther than twice the reach from the origin
     for box in far:
         lo = np.abs(np.array(box.center)) - 0.5 * np.array(box.size)
-        assert np.linalg.norm(np.maximum(lo, 0.0)) > robot.workspace_radius
+        assert np.linalg.norm(np.maximum(lo, 0.0)) > 2 * robot.workspace_radius
     assert robot.workspace_radius == pytest.approx(50.0)
     p = aw.plan(robot, (22, 22), aw.Scene((*far, *aw.paper_scene(2))), seed=0, path=False)
     assert p.success

@@ -37,7 +37,7 @@ from .scene import Scene
 # The most obstacle pieces (coal geometries) within the arm's reach a world is built with. Pinocchio's
 # GeometryModel resizes an N x N table with every geometry added, so building N pieces costs O(N^3)
 # time and O(N^2) memory: measured (planar5, 2 shared cores) 0.09 s for 500, 0.4 s for 1,000, 7 s for
-# 2,000. Pieces beyond the arm's reach are left out first, in time linear in the scene's size.
+# 2,000. Pieces beyond twice the arm's reach are left out first, in time linear in the scene's size.
 MAX_OBSTACLE_PIECES = 2000
 # Below this many configurations a second thread costs more to start than it saves (BENCHMARKS.md).
 PARALLEL_MIN_BATCH = 16
@@ -201,10 +201,10 @@ class CollisionWorld:
             geometry.addGeometryObject(obj)
         self.n_robot_geoms = robot_geometry.ngeoms
         self.obstacle_of_geom: dict[int, int] = {}
-        # pieces that no point of the arm can come near (farther from the world origin than the arm's
-        # workspace radius plus the margins) are left out: they can never collide, and at most
-        # MAX_OBSTACLE_PIECES pieces fit in a world
-        horizon = robot.workspace_radius + 2.0 * self.margin + self.padding
+        # pieces farther from the world origin than twice the arm's workspace radius (plus the margins)
+        # are left out: they can never collide, are farther than the workspace radius from every point
+        # of the arm (so clearances below it stay exact), and at most MAX_OBSTACLE_PIECES pieces fit
+        horizon = 2.0 * robot.workspace_radius + 2.0 * self.margin + self.padding
         names = scene.obstacle_names()
         kept = [(index, k, shape, placement) for index, obstacle in enumerate(scene.obstacles)
                 for k, (shape, placement) in enumerate(obstacle.pieces())
@@ -212,9 +212,9 @@ class CollisionWorld:
         self.n_left_out = sum(len(obstacle.pieces()) for obstacle in scene.obstacles) - len(kept)
         if len(kept) > MAX_OBSTACLE_PIECES:
             raise SceneError(f"the scene has {len(kept):,} obstacle pieces (boxes, spheres, capsules, convex parts of "
-                             f"prisms, meshes) within the arm's reach ({robot.workspace_radius:.4g} of the world "
-                             f"origin); a collision world holds at most {MAX_OBSTACLE_PIECES:,}: merge small obstacles "
-                             "into larger ones")
+                             f"prisms, meshes) within {horizon:.4g} of the world origin (twice the arm's reach); a "
+                             f"collision world holds at most {MAX_OBSTACLE_PIECES:,}: merge small obstacles into "
+                             "larger ones")
         for index, k, shape, placement in kept:
             gid = geometry.addGeometryObject(pin.GeometryObject(f"obstacle:{names[index]}:{k}", 0, 0, placement, shape))
             self.obstacle_of_geom[gid] = index
@@ -296,7 +296,8 @@ class CollisionWorld:
     def clearance(self, Q: Any) -> np.ndarray | float:
         """Minimum signed distance over the world's pairs (negative = penetration), link-obstacle
         distances less the padding: (S, nq) -> (S,); (nq,) -> float. ``inf`` when there is nothing
-        to collide with."""
+        to collide with. Exact below ``robot.workspace_radius``: obstacles beyond twice that far from
+        the world origin are not in the world (a clearance above it may ignore them)."""
         arr, single = self.robot.as_batch(Q)
         dist = self.distance(self.robot.to_pinocchio(arr))
         return float(dist[0]) if single else dist
