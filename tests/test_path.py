@@ -430,3 +430,16 @@ def test_no_path_from_a_start_at_its_limits_says_so(planar5, monkeypatch):
     assert "joints at their limits" in p.message and planar5.joint_names[4] in p.message
     free = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=roomy, seed=0)
     assert free.status == "no_path" and "limits" not in free.message  # a roomy start gets no such note
+
+
+@toppra_needed
+def test_auto_timing_is_never_slower_than_stopping_and_a_single_segment_is_its_trapezoid(planar5):
+    limits = joint_limits_for_timing(planar5)
+    arc = np.array([[np.cos(u), np.sin(u), 0.5 * u, 0.0, -0.2 * u] for u in np.linspace(0, 1.5, 8)])
+    for path in (_zigzag(), arc, _zigzag()[:2]):
+        auto = Trajectory(path, *limits)
+        stop = Trajectory(path, *limits, timing="stop")
+        assert auto.duration <= stop.duration
+    assert Trajectory(arc, *limits).timing == "toppra"  # gentle bends: the smooth motion wins
+    assert Trajectory(_zigzag()[:2], *limits).timing == "stop"
+    assert Trajectory(_zigzag()[:2], *limits, timing="toppra").timing == "toppra"  # when asked for

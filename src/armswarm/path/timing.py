@@ -15,7 +15,8 @@ exactly ``t = k * dt``):
   them;
 * ``"stop"``: trapezoidal velocity along each straight segment, at rest at every waypoint, so the
   motion follows exactly the certified polyline (the fallback when toppra is missing or its curve
-  fails the proof).
+  fails the proof). For a single segment it is time-optimal, and around sharp corners a spline
+  must slow down about as much: ``"auto"`` takes the quicker of the two.
 
 Limits come from the URDF (velocity) or the documented defaults, times ``velocity_scale`` and
 ``acceleration_scale`` in (0, 1] (MoveIt's scaling factors).
@@ -195,7 +196,9 @@ class Trajectory:
         velocity_limit, acceleration_limit: (nq,) limits (rad/s, rad/s^2; length unit for prismatic joints).
         dt: sample spacing of ``t``/``q``/``qd``/``qdd`` (s): samples at exactly ``k * dt``, and the
             last at ``duration``.
-        timing: ``"toppra"``, ``"stop"`` or ``"auto"`` (toppra when installed) (module docstring).
+        timing: ``"toppra"``, ``"stop"`` or ``"auto"`` (module docstring): the quicker of the two when
+            toppra is installed, and ``"stop"`` for a single straight segment (its trapezoid is
+            time-optimal already).
 
     Attributes:
         t: (T,) sample times [s]; q, qd, qdd: (T, nq) positions, velocities, accelerations.
@@ -212,16 +215,17 @@ class Trajectory:
         moving = len(self.waypoints) > 1 and bool(np.any(np.diff(self.waypoints, axis=0)))
         if timing == "toppra" and not toppra_available():
             raise InvalidInputError("timing='toppra' needs the toppra package: pip install 'armswarm[path]'")
+        stop = _stop_at_waypoints(self.waypoints, self.velocity_limit, self.acceleration_limit)
         smooth = None
-        if moving and timing != "stop" and toppra_available():
-            smooth = _toppra(self.waypoints, self.velocity_limit, self.acceleration_limit)
-        if smooth is None:
-            self.timing = "stop"
-            self.duration, self._evaluate = _stop_at_waypoints(self.waypoints, self.velocity_limit,
-                                                               self.acceleration_limit)
-        else:
+        # one straight segment: the trapezoid at rest at both ends is already time-optimal
+        if moving and len(self.waypoints) > 2 and timing != "stop" and toppra_available() or timing == "toppra":
+            smooth = _toppra(self.waypoints, self.velocity_limit, self.acceleration_limit) if moving else None
+        if smooth is not None and (timing == "toppra" or smooth[0] < stop[0]):
             self.timing = "toppra"
             self.duration, self._evaluate = smooth
+        else:  # "auto" keeps the quicker of the two: around sharp corners stopping is as quick
+            self.timing = "stop"
+            self.duration, self._evaluate = stop
         self._sample(dt)
 
     @classmethod
