@@ -106,8 +106,12 @@ def _clutter_path_section(runs: dict[str, list[dict]]) -> str:
     for title, rows in runs.items():
         parts += [f"#### {title}", "", path_clutter.markdown(path_clutter.summarise(rows)), ""]
         if any("duration_toppra_s" in r for r in rows):
-            parts += ["Execution time of armswarm's verified paths at the URDF limits, time-optimal (toppra) "
-                      "against at rest at each waypoint (the timing before this change):", "",
+            parts += ["Execution time of armswarm's verified paths at the URDF limits: at rest at each waypoint "
+                      "(the timing before this change) against toppra's time-optimal motion along a spline through "
+                      "the waypoints. A spline must slow down at sharp corners, and a single straight segment's "
+                      "trapezoid is already optimal, so toppra is slower on some paths; `plan()`'s default "
+                      "`timing=\"auto\"` keeps the quicker of the two for each path (the minimum of the two "
+                      "columns, path by path).", "",
                       path_clutter.duration_markdown(rows), ""]
     return "\n".join(parts)
 
