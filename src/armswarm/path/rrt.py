@@ -87,11 +87,11 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
     ``goal`` is one configuration (nq,) or several (G, nq): the goal tree then grows from all of them
     at once, and the path ends at whichever it reaches (``path[-1]``). ``step`` is the extension length
     in joint space (rad), default 5% of the joint box diagonal; with probability ``goal_bias`` a tree
-    extends towards one of the other tree's roots. Each node keeps
-    whether it is within the planning margin, computed once; edges from such a node are checked
-    without the margin (:meth:`MotionChecker.segment_free`). After :data:`RETREAT_AFTER` iterations
-    without a connection, each tree grows the :func:`~armswarm.path.retreat.retreat_chains` of its
-    root (the tip backed out in straight lines), which lead out of narrow passages.
+    extends towards one of the other tree's roots. Each node keeps whether it is within the planning
+    margin, computed once; edges from such a node are checked without the margin
+    (:meth:`MotionChecker.free_prefix`). After :data:`RETREAT_AFTER` iterations without a connection,
+    each tree grows the :func:`~armswarm.path.retreat.retreat_chains` of its roots (the tip backed out
+    in straight lines), which lead out of narrow passages.
     """
     lo, hi = motion.robot.lower, motion.robot.upper
     step = 0.05 * float(np.linalg.norm(hi - lo)) if step is None else step
