@@ -20,7 +20,7 @@ from ..goal import Goal
 from ..refine import DISTINCT_RAD, goal_errors, polish
 from .motion import MotionChecker
 from .ompl_backend import plan_path_ompl
-from .rrt import PathResult, plan_path, straight_if_free, straight_path
+from .rrt import PathResult, plan_path, straight_path
 
 # The goal tree of RRT-Connect grows from at most this many goal configurations, nearest first.
 RRT_GOAL_ATTEMPTS = 3
@@ -53,11 +53,14 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
             q, _ = polish(world, goal, q)
         return q if goal.met(*goal_errors(world.robot, goal, q)) else None
 
-    for q in by_distance:
-        if motion.segment_free(start, q):
-            q = finished(q)
-            if q is not None and straight_if_free(motion, start, q):
-                return q, straight_path(start, q, time.perf_counter() - t0)
+    for candidate in by_distance:
+        if not motion.segment_free(start, candidate):
+            continue
+        q = finished(candidate)
+        # a candidate the polish left as it was keeps its sampled check; every one gets the proof
+        if q is not None and (q is candidate or motion.segment_free(start, q)) \
+                and motion.certify(np.array([start, q]))[0]:
+            return q, straight_path(start, q, time.perf_counter() - t0)
 
     def distinct(candidates: Iterator[np.ndarray], tried: list[np.ndarray], count: int) -> list[np.ndarray]:
         """Up to ``count`` finished candidates, none within DISTINCT_RAD of another or of ``tried``

@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..wording import plural
 from .motion import MotionChecker
-from .rrt import PathResult, _repair, path_length
+from .rrt import PathResult, path_length, prove_and_repair
 
 # OMPL's planners armswarm offers by name (geometric planners that need no optimisation objective
 # beyond path length).
@@ -110,7 +110,7 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
     ends = np.atleast_2d(goal)
     smooth[0], smooth[-1] = start, ends[np.argmin(np.linalg.norm(ends - smooth[-1], axis=1))]  # bit for bit
     deadline = t0 + time_budget_s
-    smooth, repaired, _ = _repair(motion, smooth, rng, max_iter=10_000, deadline=deadline)
+    smooth, repaired, _ = prove_and_repair(motion, smooth, rng, max_iter=10_000, deadline=deadline)
     elapsed = time.perf_counter() - t0
     if smooth is None:
         return PathResult(None, "none", path_length(raw), math.nan, 0, elapsed,

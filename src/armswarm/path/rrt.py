@@ -234,7 +234,7 @@ def plan_path(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: n
                           f"RRT-Connect found no collision-free path in {plural(iterations, 'iteration')} "
                           f"({time.perf_counter() - t0:.2f} s)")
     smooth = shortcut(motion, raw, rng, attempts=shortcut_attempts)
-    smooth, repaired, extra = _repair(motion, smooth, rng, max_iter=max_iter, deadline=deadline)
+    smooth, repaired, extra = prove_and_repair(motion, smooth, rng, max_iter=max_iter, deadline=deadline)
     iterations += extra
     elapsed = time.perf_counter() - t0
     if smooth is None:
@@ -247,9 +247,11 @@ def plan_path(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: n
                       f"waypoints after shortcutting{note}", certified=True)
 
 
-def _repair(motion: MotionChecker, path: np.ndarray, rng: np.random.Generator, *, max_iter: int,
+def prove_and_repair(motion: MotionChecker, path: np.ndarray, rng: np.random.Generator, *, max_iter: int,
             deadline: float) -> tuple[np.ndarray | None, int, int]:
-    """(the path with every segment proven, or None; segments re-planned; RRT iterations spent)."""
+    """Prove every segment of ``path``; re-plan a refused one with 4x finer sampling, up to
+    :data:`REPAIR_ROUNDS` times (module docstring). Returns (the path with every segment proven, or
+    None; segments re-planned; RRT iterations spent)."""
     repaired = iterations = 0
     finer = motion
     for _ in range(REPAIR_ROUNDS + 1):

@@ -216,10 +216,11 @@ class Trajectory:
         if timing == "toppra" and not toppra_available():
             raise InvalidInputError("timing='toppra' needs the toppra package: pip install 'armswarm[path]'")
         stop = _stop_at_waypoints(self.waypoints, self.velocity_limit, self.acceleration_limit)
+        # "auto" skips toppra for one straight segment: its trapezoid is already time-optimal
+        wants_smooth = timing == "toppra" or (timing == "auto" and len(self.waypoints) > 2 and toppra_available())
         smooth = None
-        # one straight segment: the trapezoid at rest at both ends is already time-optimal
-        if moving and len(self.waypoints) > 2 and timing != "stop" and toppra_available() or timing == "toppra":
-            smooth = _toppra(self.waypoints, self.velocity_limit, self.acceleration_limit) if moving else None
+        if moving and wants_smooth:
+            smooth = _toppra(self.waypoints, self.velocity_limit, self.acceleration_limit)
         if smooth is not None and (timing == "toppra" or smooth[0] < stop[0]):
             self.timing = "toppra"
             self.duration, self._evaluate = smooth
