@@ -10,7 +10,7 @@ from .problem import Problem, build_problem
 from .result import Plan
 from .robot import Robot
 from .scenarios import load_scene, paper_scene
-from .scene import Box, Capsule, Mesh, Obstacle, Prism, Scene, Sphere
+from .scene import Box, Capsule, Cylinder, Mesh, Obstacle, Prism, Scene, Sphere
 from .settings import PlanSettings
 
 __version__ = "0.1.0"
@@ -20,5 +20,5 @@ __all__ = [
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
     "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "JointGoal", "PlanSettings",
     "Problem", "build_problem",
-    "Box", "Capsule", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
+    "Box", "Capsule", "Cylinder", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]

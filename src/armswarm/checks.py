@@ -19,6 +19,9 @@ import numpy as np
 
 from .errors import InvalidInputError, UnknownChoiceError
 
+#: Scene files (TOML, JSON, MoveIt's) larger than this are refused (a 10 MB file already holds ~130,000 boxes).
+MAX_SCENE_FILE_BYTES = 50_000_000
+
 
 def _is_bool(value: Any) -> bool:
     return isinstance(value, (bool, np.bool_))

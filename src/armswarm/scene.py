@@ -5,7 +5,7 @@ planar arm). Every obstacle is an immutable, hashable value, so a :class:`Scene`
 collision-world cache of a :class:`~armswarm.Robot`.
 
 Scene files (TOML or JSON) hold a ``name`` and a list of ``obstacles`` tables, each with a ``type``
-(``box``, ``prism``, ``sphere``, ``capsule``, ``mesh``) and that type's fields; see
+(``box``, ``prism``, ``sphere``, ``capsule``, ``cylinder``, ``mesh``) and that type's fields; see
 ``examples/scenes/shelf.toml``. A mesh ``path`` is relative to the scene file. An optional
 ``[region]`` table (``center``, ``size``) names an axis-aligned box where goal tips are meant to lie
 (the clutter benchmark's target region, :class:`Region`); it does not collide.
@@ -27,7 +27,9 @@ import numpy as np
 import pinocchio as pin
 
 from . import checks
+from .checks import MAX_SCENE_FILE_BYTES
 from .errors import SceneError, SceneFileNotFoundError, UnknownChoiceError
+from .moveit import WORLD_FRAMES, scene_data_from_moveit
 
 try:  # Python >= 3.11
     import tomllib
@@ -113,25 +115,35 @@ class Obstacle:
         raise NotImplementedError
 
     def __getstate__(self) -> dict[str, Any]:  # the cached coal geometry is rebuilt, not pickled
-        return {k: v for k, v in self.__dict__.items() if k != "_pieces"}
+        return {k: v for k, v in self.__dict__.items() if k not in ("_pieces", "_piece_boxes")}
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form used by scene files; ``Obstacle.from_dict`` inverts it."""
         raise NotImplementedError
 
+    def piece_boxes(self) -> np.ndarray:
+        """(P, 2, 3): each piece's axis-aligned bounding box (lo, hi) in the world frame (built once, read-only)."""
+        cached = self.__dict__.get("_piece_boxes")
+        if cached is None:
+            boxes = []
+            for geometry, placement in self.pieces():
+                geometry.computeLocalAABB()
+                aabb = geometry.aabb_local
+                corners = np.array(
+                    [[x, y, z] for x in (aabb.min_[0], aabb.max_[0]) for y in (aabb.min_[1], aabb.max_[1])
+                     for z in (aabb.min_[2], aabb.max_[2])]
+                )
+                world = corners @ placement.rotation.T + placement.translation
+                boxes.append((world.min(axis=0), world.max(axis=0)))
+            cached = np.array(boxes, dtype=float).reshape(-1, 2, 3)
+            cached.flags.writeable = False
+            object.__setattr__(self, "_piece_boxes", cached)
+        return cached
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Axis-aligned bounding box (lo, hi) in the world frame."""
-        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-        for geometry, placement in self.pieces():
-            geometry.computeLocalAABB()
-            aabb = geometry.aabb_local
-            corners = np.array(
-                [[x, y, z] for x in (aabb.min_[0], aabb.max_[0]) for y in (aabb.min_[1], aabb.max_[1])
-                 for z in (aabb.min_[2], aabb.max_[2])]
-            )
-            world = corners @ placement.rotation.T + placement.translation
-            lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
-        return lo, hi
+        boxes = self.piece_boxes()
+        return boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
 
     @staticmethod
     def from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Obstacle:
@@ -145,7 +157,7 @@ class Obstacle:
             raise SceneError(f"each obstacle is a table with a 'type' and that type's fields, got {_short(data)}")
         data = dict(data)
         kind = data.pop("type", None)
-        types = {cls.kind: cls for cls in (Box, Prism, Sphere, Capsule, Mesh)}
+        types = {cls.kind: cls for cls in (Box, Prism, Sphere, Capsule, Cylinder, Mesh)}
         if not isinstance(kind, str) or kind not in types:
             raise UnknownChoiceError("obstacle type", kind, types)
         cls = types[kind]
@@ -255,6 +267,32 @@ class Capsule(Obstacle):
 
     def _build_pieces(self) -> list[Piece]:
         return [(coal.Capsule(self.radius, self.length), _placement(self.center, self.rotation))]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**_common_dict(self), "radius": self.radius, "length": self.length}
+
+
+@dataclass(frozen=True)
+class Cylinder(Obstacle):
+    """A solid cylinder of ``radius``, ``length`` along its local z axis, centred at ``center`` (exact: coal's
+    cylinder, flat ends; MoveIt's ``cylinder`` primitive is ``[height, radius]`` along z)."""
+
+    radius: float
+    length: float
+    center: Vec3 = (0.0, 0.0, 0.0)
+    rotation: Mat3 | None = None
+    name: str = ""
+    kind: ClassVar[str] = "cylinder"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", _positive(self.radius, "Cylinder radius"))
+        object.__setattr__(self, "length", _positive(self.length, "Cylinder length"))
+        object.__setattr__(self, "center", _vec3(self.center, "Cylinder center"))
+        object.__setattr__(self, "rotation", _rotation(self.rotation))
+        object.__setattr__(self, "name", _name(self.name))
+
+    def _build_pieces(self) -> list[Piece]:
+        return [(coal.Cylinder(self.radius, self.length), _placement(self.center, self.rotation))]
 
     def to_dict(self) -> dict[str, Any]:
         return {**_common_dict(self), "radius": self.radius, "length": self.length}
@@ -483,8 +521,6 @@ class Mesh(Obstacle):
 
 ObstacleLike = Union["Scene", Obstacle, Iterable[Obstacle], None]
 _SCENE_KEYS = ("name", "obstacles", "region")
-#: Scene files larger than this are refused (a 10 MB file already holds ~130,000 boxes).
-MAX_SCENE_FILE_BYTES = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -546,7 +582,7 @@ class Scene:
         obstacles = tuple(self.obstacles)
         for ob in obstacles:
             if not isinstance(ob, Obstacle):
-                raise SceneError(f"a Scene holds obstacles (Box, Prism, Sphere, Capsule, Mesh), got {ob!r}")
+                raise SceneError(f"a Scene holds obstacles (Box, Prism, Sphere, Capsule, Cylinder, Mesh), got {ob!r}")
         object.__setattr__(self, "obstacles", obstacles)
         if not isinstance(self.name, str):
             raise SceneError(f"a scene name must be a string, got {_short(self.name)}")
@@ -669,6 +705,15 @@ class Scene:
         except SceneError as exc:
             raise type(exc)(f"scene file {path}: {exc}") from None
         return scene if scene.name else Scene(scene.obstacles, name=path.stem, region=scene.region)
+
+    @classmethod
+    def from_moveit(cls, source: Any, *, world_frames: Iterable[str] | None = None) -> Scene:
+        """A scene from MoveIt: a PlanningScene message as a ``.yaml`` file or a dict (as MotionBenchMaker
+        ships its scenes), or MoveIt's ``.scene`` text format; boxes, spheres and cylinders, poses with
+        ROS quaternions (x, y, z, w), in the world frame. Anything else (meshes, planes, cones, attached
+        objects, objects in another frame) is refused with a clear error (:mod:`armswarm.moveit`)."""
+        data = scene_data_from_moveit(source, world_frames=WORLD_FRAMES if world_frames is None else world_frames)
+        return cls.from_dict(data)
 
     def to_file(self, path: str | Path) -> Path:
         """Write the scene as ``.toml`` or ``.json`` (by the suffix); ``from_file`` reads it back."""
