@@ -196,6 +196,7 @@ def test_rrt_grows_from_several_goal_configurations_at_once_and_then_from_spares
         return real(motion, start, goal, rng, **kw)
 
     monkeypatch.setattr(goals_module, "plan_path", first_search_fails)
+    monkeypatch.setattr(goals_module, "fast_path", lambda *args, **kw: None)  # the sampled planner's fallbacks
     start = np.radians([-67.1, 86.1, 85.7, 74.3, 51.4])  # behind obstacle 1: no straight segment
     p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=start, seed=0, strategy="swarm")
     assert p.success and p.path_info.method == "rrt-connect"
@@ -409,9 +410,9 @@ def test_a_rung_hint_changes_the_cost_of_the_ladder_not_its_answer(planar5, rng)
     # and each rung is right: free at its margin, colliding at the next coarser one
     for k, margin in enumerate(motion.margins):
         at = plain == margin
-        assert not motion._rungs[k].collide(planar5.to_pinocchio(Q[at])).any()
+        assert not motion._rung(k).collide(planar5.to_pinocchio(Q[at])).any()
         if k > 0:
-            assert motion._rungs[k - 1].collide(planar5.to_pinocchio(Q[at])).all()
+            assert motion._rung(k - 1).collide(planar5.to_pinocchio(Q[at])).all()
 
 
 def test_no_path_from_a_start_at_its_limits_says_so(planar5, monkeypatch):
@@ -440,6 +441,7 @@ def test_auto_timing_is_never_slower_than_stopping_and_a_single_segment_is_its_t
         auto = Trajectory(path, *limits)
         stop = Trajectory(path, *limits, timing="stop")
         assert auto.duration <= stop.duration
-    assert Trajectory(arc, *limits).timing == "toppra"  # gentle bends: the smooth motion wins
+    assert Trajectory(arc, *limits).timing == "blend"  # gentle bends: the blended motion wins
+    assert Trajectory(arc, *limits, timing="toppra").duration < Trajectory(arc, *limits, timing="stop").duration
     assert Trajectory(_zigzag()[:2], *limits).timing == "stop"
     assert Trajectory(_zigzag()[:2], *limits, timing="toppra").timing == "toppra"  # when asked for

@@ -25,9 +25,11 @@ paper's segment arm among them, check every pair on a ``GeometryPool``.
 
 from __future__ import annotations
 
+import functools
 import os
 from typing import Any, Protocol
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -39,6 +41,9 @@ from .scene import Scene
 # time and O(N^2) memory: measured (planar5, 2 shared cores) 0.09 s for 500, 0.4 s for 1,000, 7 s for
 # 2,000. Pieces beyond twice the arm's reach are left out first, in time linear in the scene's size.
 MAX_OBSTACLE_PIECES = 2000
+# At most this many configurations are checked pair by pair with coal when the world's Pinocchio model
+# is not built yet (a plan checks its start and goal; building the model costs about a millisecond).
+LIGHT_MAX_BATCH = 4
 # Below this many configurations a second thread costs more to start than it saves (BENCHMARKS.md).
 PARALLEL_MIN_BATCH = 16
 # The free-configuration sample of a world (local solvers' seeds): this many uniform configurations
@@ -59,15 +64,10 @@ def _boxes_have_volume(geometry: pin.GeometryModel) -> bool:
     return True
 
 
-def _distance_from_origin(shape: Any, placement: pin.SE3) -> float:
-    """A lower bound on how far a coal shape at ``placement`` is from the world origin (its world box)."""
-    shape.computeLocalAABB()
-    box = shape.aabb_local
-    lo, hi = np.asarray(box.min_), np.asarray(box.max_)
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    world = corners @ np.asarray(placement.rotation).T + np.asarray(placement.translation)
-    gap = np.maximum(0.0, np.maximum(world.min(axis=0), -world.max(axis=0)))
-    return float(np.linalg.norm(gap))
+def _distance_from_origin(boxes: np.ndarray) -> np.ndarray:
+    """(P,) lower bounds on how far pieces with world boxes (P, 2, 3) (lo, hi) are from the world origin."""
+    gap = np.maximum(0.0, np.maximum(boxes[:, 0], -boxes[:, 1]))
+    return np.linalg.norm(gap, axis=1)
 
 
 def default_threads() -> int:
@@ -196,42 +196,60 @@ class CollisionWorld:
         self.threads = threads or default_threads()
         model, robot_geometry = robot.model, robot.collision_model
         self.model = model
-        geometry = pin.GeometryModel()
-        for obj in robot_geometry.geometryObjects:
-            geometry.addGeometryObject(obj)
         self.n_robot_geoms = robot_geometry.ngeoms
-        self.obstacle_of_geom: dict[int, int] = {}
         # pieces farther from the world origin than twice the arm's workspace radius (plus the margins)
         # are left out: they can never collide, are farther than the workspace radius from every point
         # of the arm (so clearances below it stay exact), and at most MAX_OBSTACLE_PIECES pieces fit
         horizon = 2.0 * robot.workspace_radius + 2.0 * self.margin + self.padding
-        names = scene.obstacle_names()
-        kept = [(index, k, shape, placement) for index, obstacle in enumerate(scene.obstacles)
-                for k, (shape, placement) in enumerate(obstacle.pieces())
-                if _distance_from_origin(shape, placement) <= horizon]
+        kept, boxes = [], []
+        for index, obstacle in enumerate(scene.obstacles):
+            near = _distance_from_origin(obstacle.piece_boxes()) <= horizon
+            for k, (shape, placement) in enumerate(obstacle.pieces()):
+                if near[k]:
+                    kept.append((index, k, shape, placement))
+                    boxes.append(obstacle.piece_boxes()[k])
         self.n_left_out = sum(len(obstacle.pieces()) for obstacle in scene.obstacles) - len(kept)
+        #: (P, 2, 3) the kept pieces' world boxes
+        self.piece_boxes = np.array(boxes, dtype=float).reshape(-1, 2, 3)
         if len(kept) > MAX_OBSTACLE_PIECES:
             raise SceneError(f"the scene has {len(kept):,} obstacle pieces (boxes, spheres, capsules, convex parts of "
                              f"prisms, meshes) within {horizon:.4g} of the world origin (twice the arm's reach); a "
                              f"collision world holds at most {MAX_OBSTACLE_PIECES:,}: merge small obstacles into "
                              "larger ones")
-        for index, k, shape, placement in kept:
-            gid = geometry.addGeometryObject(pin.GeometryObject(f"obstacle:{names[index]}:{k}", 0, 0, placement, shape))
-            self.obstacle_of_geom[gid] = index
-        for a, b in robot.self_pair_indices if self.self_collision else ():
+        #: the obstacle pieces in the world: (obstacle index in the scene, piece index, coal shape, placement)
+        self.pieces = kept
+        self.obstacle_of_geom = {self.n_robot_geoms + i: index for i, (index, _, _, _) in enumerate(kept)}
+        self._self_pairs = list(robot.self_pair_indices) if self.self_collision else []
+        self.n_pairs = len(self._self_pairs) + self.n_robot_geoms * len(kept)
+        self._fixed = {k for k, obj in enumerate(robot_geometry.geometryObjects) if obj.parentJoint == 0}
+        self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
+        self._broadphase: bool | None = None
+        self._convert = robot.to_pinocchio if model.nq != model.nv else None  # continuous joints: (cos, sin)
+        self._free_samples: tuple[np.ndarray, np.ndarray] | None = None
+
+    @functools.cached_property
+    def geometry(self) -> pin.GeometryModel:
+        """The robot's geometries, then the obstacle pieces, with every collision pair: built on first use
+        (Pinocchio's model of a world costs about a millisecond; a plan whose checks the fast model
+        answers never needs it)."""
+        robot = self.robot
+        geometry = pin.GeometryModel()
+        for obj in robot.collision_model.geometryObjects:
+            geometry.addGeometryObject(obj)
+        names = self.scene.obstacle_names()
+        for index, k, shape, placement in self.pieces:
+            geometry.addGeometryObject(pin.GeometryObject(f"obstacle:{names[index]}:{k}", 0, 0, placement, shape))
+        for a, b in self._self_pairs:
             geometry.addCollisionPair(pin.CollisionPair(a, b))
         for a in range(self.n_robot_geoms):
             for gid in self.obstacle_of_geom:
                 geometry.addCollisionPair(pin.CollisionPair(a, gid))
-        self.geometry = geometry
-        self.n_pairs = len(geometry.collisionPairs)
-        self._data = model.createData()
+        self._data = self.model.createData()
         self._gdata = pin.GeometryData(geometry)
-        fixed = {k for k, obj in enumerate(robot_geometry.geometryObjects) if obj.parentJoint == 0}
         # per pair, what clearance() subtracts from its distance: the padding, for moving link-obstacle pairs
         self._is_self_pair = np.array([pair.second < self.n_robot_geoms for pair in geometry.collisionPairs],
                                       dtype=bool)
-        self._pair_padding = np.array([0.0 if is_self or pair.first in fixed else self.padding
+        self._pair_padding = np.array([0.0 if is_self or pair.first in self._fixed else self.padding
                                        for pair, is_self in zip(geometry.collisionPairs, self._is_self_pair)])
         for k, pair in enumerate(geometry.collisionPairs):
             request = self._gdata.collisionRequests[k]
@@ -240,16 +258,136 @@ class CollisionWorld:
             request.enable_contact = True
             if self._is_self_pair[k]:
                 request.security_margin = 2.0 * self.margin
-            elif pair.first not in fixed:  # a link fixed to the world never moves: no margin needed
+            elif pair.first not in self._fixed:  # a link fixed to the world never moves: no margin needed
                 request.security_margin = self.margin + self._pair_padding[k]
-        self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
-        self.broadphase = _boxes_have_volume(geometry)
-        self._convert = robot.to_pinocchio if model.nq != model.nv else None  # continuous joints: (cos, sin)
-        self._free_samples: tuple[np.ndarray, np.ndarray] | None = None
+        return geometry
+
+    # ----------------------------------------------------------------- light checks (no world model)
+    def _light(self, q_pin: np.ndarray) -> bool:
+        """True when a few configurations are better checked pair by pair with coal than by building
+        the world's Pinocchio model (not built yet, no security margin, at most LIGHT_MAX_BATCH)."""
+        return len(q_pin) <= LIGHT_MAX_BATCH and self.margin == 0 and "geometry" not in self.__dict__
+
+    def _light_parts(self) -> tuple:
+        """(robot-alone model and datas, piece ball centres (P, 3) and radii (P,), piece transforms,
+        each robot geometry's convex hull shape or None)."""
+        parts = self.__dict__.get("_light_cache")
+        if parts is None:
+            robot = self.robot
+            alone = robot.self_check_model if self.self_collision else robot.placement_model
+            boxes = self.piece_boxes
+            centers, radii = 0.5 * (boxes[:, 0] + boxes[:, 1]), 0.5 * np.linalg.norm(boxes[:, 1] - boxes[:, 0], axis=1)
+            transforms = [coal.Transform3s(p.rotation, p.translation) for _, _, _, p in self.pieces]
+            hulls = robot.convex_hulls.collision_model.geometryObjects if robot.has_meshes else None
+            first = [None if hulls is None or hulls[a].geometry is obj.geometry else hulls[a].geometry
+                     for a, obj in enumerate(robot.collision_model.geometryObjects)]
+            parts = (alone, centers, radii, transforms, first)
+            self._light_cache = parts
+        return parts
+
+    def _light_pairs(self, gdata: pin.GeometryData, gap: float) -> tuple[list[tuple[float, int, int]], list]:
+        """(pairs, robot transforms): (lower bound on the distance, robot geometry, piece or -1 - other robot
+        geometry) of the pairs that may come within ``gap`` at the placements in ``gdata``, nearest first
+        (link-obstacle pairs by the link's ball against the piece's box, self pairs by their balls), and
+        the robot geometries' coal transforms."""
+        (_, _, _, (local, radius)), _, _, _, _ = self._light_parts()
+        H = np.array([m.homogeneous for m in gdata.oMg[: self.n_robot_geoms]])
+        world = np.einsum("gij,gj->gi", H[:, :3, :3], local) + H[:, :3, 3]
+        out = []
+        if len(self.pieces):
+            boxes = self.piece_boxes
+            outside = np.maximum(np.maximum(boxes[None, :, 0] - world[:, None], world[:, None] - boxes[None, :, 1]),
+                                 0.0)
+            apart = np.linalg.norm(outside, axis=2) - radius[:, None]
+            a, b = np.nonzero(apart < gap)
+            out += [(float(apart[i, j]), int(i), int(j)) for i, j in zip(a, b)]
+        if self._self_pairs:
+            pairs = np.array(self._self_pairs)
+            a, b = pairs[:, 0], pairs[:, 1]
+            apart = np.linalg.norm(world[a] - world[b], axis=1) - radius[a] - radius[b]
+            out += [(float(d), int(i), -1 - int(j)) for d, (i, j) in zip(apart, pairs) if d < gap]
+        out.sort()
+        transforms = [coal.Transform3s(m[:3, :3], m[:3, 3]) for m in H]
+        return out, transforms
+
+    def _light_shapes(self, transforms: list, a: int, b: int, hull: bool = False) -> tuple:
+        """(shape, transform, shape, transform) of robot geometry ``a`` and piece ``b`` (or robot geometry
+        -1 - b); with ``hull``, the robot geometries' convex hulls where they have one."""
+        (geometry, _, _, _), _, _, pieces, hulls = self._light_parts()
+        objects = geometry.geometryObjects
+
+        def shape(k: int) -> Any:
+            return hulls[k] if hull and hulls[k] is not None else objects[k].geometry
+
+        if b >= 0:
+            return shape(a), transforms[a], self.pieces[b][2], pieces[b]
+        return shape(a), transforms[a], shape(-1 - b), transforms[-1 - b]
+
+    def _light_collides(self, q: np.ndarray) -> bool:
+        """One Pinocchio configuration checked with coal pair by pair, exactly: the pairs that may come
+        within the padding (link-obstacle; the self pairs within 0), each on the convex hulls first (a hull
+        contains its mesh, so hulls apart means meshes apart), on the meshes where the hulls touch."""
+        (geometry, data, gdata, _), _, _, _, hulls = self._light_parts()
+        pin.updateGeometryPlacements(self.model, data, geometry, gdata, q)
+        request = coal.CollisionRequest()
+        request.enable_contact = True  # as in the world's own requests (coal misses deep capsule-box hits otherwise)
+        padded = coal.CollisionRequest()
+        padded.enable_contact = True
+        padded.security_margin = self.padding
+        pairs, transforms = self._light_pairs(gdata, self.padding + 1e-9)
+        for _, a, b in pairs:
+            req = padded if b >= 0 and a not in self._fixed else request
+            has_hull = hulls[a] is not None or (b < 0 and hulls[-1 - b] is not None)
+            if has_hull and not coal.collide(*self._light_shapes(transforms, a, b, hull=True), req,
+                                             coal.CollisionResult()):
+                continue
+            if coal.collide(*self._light_shapes(transforms, a, b), req, coal.CollisionResult()):
+                return True
+        return False
+
+    def _light_distance(self, q: np.ndarray) -> float:
+        """One configuration's clearance with coal pair by pair, nearest balls first, while their balls
+        are nearer than the best distance so far."""
+        (geometry, data, gdata, _), _, _, _, _ = self._light_parts()
+        pin.updateGeometryPlacements(self.model, data, geometry, gdata, q)
+        best = np.inf
+        request = coal.DistanceRequest()
+        pairs, transforms = self._light_pairs(gdata, np.inf)
+        for apart, a, b in pairs:
+            padding = 0.0 if b < 0 or a in self._fixed else self.padding
+            if apart - padding >= best:
+                break
+            d = coal.distance(*self._light_shapes(transforms, a, b), request, coal.DistanceResult())
+            best = min(best, float(d) - padding)
+        return best
+
+    def _built(self) -> tuple[pin.GeometryModel, pin.Data, pin.GeometryData]:
+        """(geometry model, data, geometry data), building them on first use."""
+        geometry = self.geometry
+        return geometry, self._data, self._gdata
+
+    @property
+    def broadphase(self) -> bool:
+        """True when batched checks run on coal's AABB tree (every geometry's box has a volume)."""
+        if self._broadphase is None:
+            self._broadphase = _boxes_have_volume(self.geometry)
+        return self._broadphase
+
+    @broadphase.setter
+    def broadphase(self, value: bool) -> None:
+        self._broadphase = bool(value)
 
     def __repr__(self) -> str:
         return (f"CollisionWorld({self.scene.name or f'{len(self.scene)} obstacles'!r}, pairs={self.n_pairs}, "
                 f"self_collision={self.self_collision}, margin={self.margin:g}, padding={self.padding:g})")
+
+    @functools.cached_property
+    def fast(self) -> Any:
+        """The compiled conservative twin of this world (:class:`armswarm.fast.world.FastWorld`), built
+        once on first use; None when the robot has no fast model (``robot.fast_arm``)."""
+        from .fast.world import fast_world_of
+
+        return fast_world_of(self)
 
     def free_samples(self) -> tuple[np.ndarray, np.ndarray]:
         """(configurations (M, nq), their tip poses (M, 4, 4)): the collision-free ones among
@@ -288,6 +426,16 @@ class CollisionWorld:
         hit = self.collide(self.robot.to_pinocchio(arr))
         return bool(hit[0]) if single else hit
 
+    def collides_exactly(self, q: Any) -> bool:
+        """``in_collision(q)`` for one configuration, the fast model first: where it proves ``q`` free
+        (its bodies contain the robot's geometry) no coal call is made; elsewhere coal decides."""
+        fast = self.fast
+        if fast is not None:
+            arr, _ = self.robot.as_batch(q, "q")
+            if fast.free(arr)[0]:
+                return False
+        return bool(self.in_collision(q))
+
     def any_in_collision(self, Q: Any) -> bool:
         """``in_collision(Q).any()``, stopping at the first colliding configuration (in order)."""
         arr, _ = self.robot.as_batch(Q)
@@ -306,12 +454,12 @@ class CollisionWorld:
         """Names of the (link, obstacle-or-link) pairs in contact at one configuration."""
         arr, _ = self.robot.as_batch(q, "q")
         q_pin = self.robot.to_pinocchio(arr)[0]
-        pin.computeCollisions(self.model, self._data, self.geometry, self._gdata, q_pin, False)
+        geometry, data, gdata = self._built()
+        pin.computeCollisions(self.model, data, geometry, gdata, q_pin, False)
         out = []
-        for k, pair in enumerate(self.geometry.collisionPairs):
-            if self._gdata.collisionResults[k].isCollision():
-                out.append((self.geometry.geometryObjects[pair.first].name,
-                            self.geometry.geometryObjects[pair.second].name))
+        for k, pair in enumerate(geometry.collisionPairs):
+            if gdata.collisionResults[k].isCollision():
+                out.append((geometry.geometryObjects[pair.first].name, geometry.geometryObjects[pair.second].name))
         return out
 
     # ----------------------------------------------------------------- unchecked, one configuration
@@ -344,6 +492,8 @@ class CollisionWorld:
         """(S, model.nq) Pinocchio configurations -> (S,) bool, True where any pair collides."""
         if self.n_pairs == 0:
             return np.zeros(len(q_pin), dtype=bool)
+        if self._light(q_pin):
+            return np.array([self._light_collides(q) for q in q_pin], dtype=bool)
         threads = self.threads if len(q_pin) >= PARALLEL_MIN_BATCH else 1
         # One C++ call for the whole batch: FK, placements and narrow phase per configuration.
         result = pin.computeCollisionsInParallel(threads, self._get_pool(), q_pin.T, True)
@@ -363,7 +513,8 @@ class CollisionWorld:
             return False
         if self.broadphase:
             return bool(pin.computeCollisionsInParallel(1, self._get_pool(), q_pin[:, None], True)[0])
-        return bool(pin.computeCollisions(self.model, self._data, self.geometry, self._gdata, q_pin, True))
+        geometry, data, gdata = self._built()
+        return bool(pin.computeCollisions(self.model, data, geometry, gdata, q_pin, True))
 
     def distance(self, q_pin: np.ndarray) -> np.ndarray:
         """(S, model.nq) -> (S,) minimum signed distance over all pairs (negative = penetration),
@@ -371,9 +522,12 @@ class CollisionWorld:
         out = np.full(len(q_pin), np.inf)
         if self.n_pairs == 0:
             return out
+        if self._light(q_pin):
+            return np.array([self._light_distance(q) for q in q_pin])
+        geometry, data, gdata = self._built()
         if self.padding > 0:
             return (self.pair_distances(q_pin) - self._pair_padding).min(axis=1)
-        model, data, geometry, gdata = self.model, self._data, self.geometry, self._gdata
+        model = self.model
         results = gdata.distanceResults
         for s, q in enumerate(q_pin):
             k = pin.computeDistances(model, data, geometry, gdata, q)
@@ -382,7 +536,8 @@ class CollisionWorld:
 
     def pair_distances(self, q_pin: np.ndarray) -> np.ndarray:
         """(S, model.nq) -> (S, n_pairs) signed distance of every pair (padding not subtracted)."""
-        model, data, geometry, gdata = self.model, self._data, self.geometry, self._gdata
+        geometry, data, gdata = self._built()
+        model = self.model
         out = np.empty((len(q_pin), self.n_pairs))
         for s, q in enumerate(q_pin):
             pin.computeDistances(model, data, geometry, gdata, q)

@@ -105,34 +105,34 @@ class KinematicChain:
             best = max(best, total)
         return best
 
+    def point_radii(self, joint_id: int, distance: float) -> np.ndarray:
+        """(nv,) per joint, how far a unit motion of that joint can move a point attached to ``joint_id``
+        within ``distance`` of its origin: for each revolute joint up the chain, the distance bound plus
+        the link lengths (and prismatic travel) between them; 1 for a prismatic joint up the chain; 0 for
+        joints that do not move the point."""
+        model = self.model
+        radii = np.zeros(model.nv)
+        total, k = distance, joint_id
+        while k:
+            joint = model.joints[k]
+            radii[joint.idx_v] = 1.0 if is_prismatic(joint) else total
+            total += self._link_bound(k)
+            if is_prismatic(joint):
+                total += float(self._travel[joint.idx_v])
+            k = model.parents[k]
+        return radii
+
     def motion_radii(self, geometry: pin.GeometryModel) -> np.ndarray:
         """(nq,) per joint, how far a unit joint motion can move any point of the arm (length unit / rad).
 
         A joint step ``dq`` moves any point by at most ``sum_j |dq_j| * r_j``, whatever the
         configuration. For a revolute joint, ``r_j`` bounds the distance from the joint's origin to
         any collision geometry (its bounding sphere) or the tip beyond it, from the link lengths and
-        prismatic travel; for a prismatic joint it is 1.
+        prismatic travel (:meth:`point_radii`); for a prismatic joint it is 1.
         """
-        model = self.model
-        items = self._geometry_items(geometry)
-        radii = np.zeros(model.nv)
-        for jid in range(1, model.njoints):
-            iv = model.joints[jid].idx_v
-            if is_prismatic(model.joints[jid]):
-                radii[iv] = 1.0
-                continue
-            best = 0.0
-            for joint, dist in items:
-                # walk up from the item's joint to jid, adding link lengths (and prismatic travel)
-                total, k = dist, joint
-                while k and k != jid:
-                    total += self._link_bound(k)
-                    if is_prismatic(model.joints[k]):
-                        total += float(self._travel[model.joints[k].idx_v])
-                    k = model.parents[k]
-                if k == jid:
-                    best = max(best, total)
-            radii[iv] = best
+        radii = np.zeros(self.model.nv)
+        for joint, dist in self._geometry_items(geometry):
+            radii = np.maximum(radii, self.point_radii(joint, dist))
         return radii
 
     def joint_positions(self, data: pin.Data) -> np.ndarray:

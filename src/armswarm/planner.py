@@ -114,7 +114,7 @@ def _plan_to_configuration(robot: Any, goal: JointGoal, obstacles: ObstacleLike,
     q_goal = parse_goal_configuration(arm, goal)
     problem = build_problem(arm, arm.fk_pose(q_goal), obstacles, start=start, settings=settings, **options)
     check_start_free(problem)
-    if problem.exact.in_collision(q_goal) or problem.search.in_collision(q_goal):
+    if problem.exact.collides_exactly(q_goal) or problem.search.collides_exactly(q_goal):
         pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(q_goal)) or \
             ", ".join(f"{a} with {b}" for a, b in problem.search.colliding_pairs(q_goal))
         padding = f" (closer than padding={problem.settings.padding:g})" if problem.settings.padding > 0 else ""
@@ -143,6 +143,6 @@ def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator
     limits = joint_limits_for_timing(problem.robot, velocity_scale=settings.velocity_scale,
                                      acceleration_scale=settings.acceleration_scale)
     trajectory = Trajectory(path_info.path, *limits, timing=settings.timing)
-    if not prove_timed(motion, trajectory):
+    if not prove_timed(motion, trajectory, fast_only=path_info.fast):
         trajectory = Trajectory.stopping_at_waypoints(path_info.path, *limits)
     return q, path_info, trajectory

@@ -210,7 +210,7 @@ def start_collision_message(problem: Problem) -> str:
 
 def check_start_free(problem: Problem) -> None:
     """Raise :class:`~armswarm.InvalidInputError` when the start collides (:func:`start_collision_message`)."""
-    if problem.exact.in_collision(problem.start):
+    if problem.exact.collides_exactly(problem.start):
         padding = problem.settings.padding
         if padding > 0 and not problem.exact.with_padding(0.0).in_collision(problem.start):
             pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(problem.start))

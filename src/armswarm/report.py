@@ -40,12 +40,16 @@ class Verdict:
 def verify(problem: Problem, q: np.ndarray) -> Verdict:
     """Tip errors, collision and limits of ``q``, computed afresh.
 
-    Collision-free needs two opinions: the collision check on the exact geometry, and a positive
-    signed distance on the search geometry (which contains the exact one: ``clearance``), so that a
-    contact one routine misses does not pass.
+    Collision-free needs two opinions: the collision check on the exact geometry (coal), and a
+    positive signed distance on the search geometry (which contains the exact one: ``clearance``;
+    the fast model's GJK on the convex hulls when the robot has one, coal's where that is not
+    positive), so that a contact one routine misses does not pass.
     """
     error, rotation_error = goal_errors(problem.robot, problem.goal, q)
-    clearance = float(problem.search.clearance(q))
+    fast = problem.search.fast
+    clearance = float(fast.hull_clearance(q)[0]) if fast is not None else -np.inf
+    if not clearance > 0:
+        clearance = float(problem.search.clearance(q))
     collides = bool(problem.exact.in_collision(q)) or not clearance > 0
     return Verdict(error, rotation_error, collides, bool(problem.robot.within_limits(q)), clearance)
 

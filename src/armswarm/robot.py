@@ -307,6 +307,50 @@ class Robot:
         return self.chain.workspace_radius(self.collision_model)
 
     @functools.cached_property
+    def self_check_model(self) -> tuple:
+        """(geometry model with the self-collision pairs, data, geometry data, (local ball centres (G, 3),
+        radii (G,))) of the robot alone: light checks of a few configurations (collision worlds)."""
+        return self._alone_model(self.self_pair_indices)
+
+    @functools.cached_property
+    def placement_model(self) -> tuple:
+        """:attr:`self_check_model` without the pairs (placements only: self-collision off)."""
+        return self._alone_model([])
+
+    def _alone_model(self, pairs: list[tuple[int, int]]) -> tuple:
+        geometry = self.collision_model.copy()
+        geometry.removeAllCollisionPairs()
+        for a, b in pairs:
+            geometry.addCollisionPair(pin.CollisionPair(a, b))
+        gdata = pin.GeometryData(geometry)
+        for request in gdata.collisionRequests:
+            request.enable_contact = True
+        centers, radii = [], []
+        for obj in geometry.geometryObjects:
+            obj.geometry.computeLocalAABB()
+            centers.append(np.asarray(obj.geometry.aabb_center, dtype=float))
+            radii.append(float(obj.geometry.aabb_radius))
+        return geometry, self.model.createData(), gdata, (np.array(centers).reshape(-1, 3), np.array(radii))
+
+    @functools.cached_property
+    def fast_arm(self) -> Any:
+        """The robot's fast conservative model (:class:`armswarm.fast.model.FastArm`: its kinematics and
+        convex bodies with sphere covers, which contain the collision geometry), built once; None when
+        a joint or a collision shape has no conservative form (``fast_arm_unavailable`` says why), and
+        the exact geometry is used alone. A hull robot shares its robot's."""
+        exact = self.__dict__.get("_exact_robot")
+        if exact is not None:
+            return exact.fast_arm
+        from .fast.geometry import UnsupportedGeometry
+        from .fast.model import FastArm
+
+        try:
+            return FastArm(self)
+        except UnsupportedGeometry as exc:
+            self.fast_arm_unavailable = str(exc)
+            return None
+
+    @functools.cached_property
     def convex_hulls(self) -> Robot:
         """This robot with each mesh collision geometry replaced by its convex hull (coal + qhull); built once.
 
@@ -343,6 +387,7 @@ class Robot:
         out.named_states = self.named_states
         out.dropped_self_pairs = self.dropped_self_pairs
         out.exact_mesh_links = sorted(exact[i].name for i in keep_mesh)
+        out._exact_robot = self
         return out
 
     def with_convex_hulls(self) -> Robot:

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..goal import Goal
 from ..refine import DISTINCT_RAD, goal_errors, polish
+from .fast import fast_path
 from .motion import MotionChecker
 from .ompl_backend import plan_path_ompl
 from .rrt import PathResult, plan_path, straight_path
@@ -39,6 +40,10 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
     """
     t0 = time.perf_counter()
     world = motion.world
+    if planner is None:  # the compiled planner on the fast model first; the sampled one where it fails
+        fast = fast_path(motion, start, q_best, rng, max_iter=max_iter)
+        if fast is not None:
+            return q_best, dataclasses.replace(fast, time_s=time.perf_counter() - t0)
 
     def distance(q: np.ndarray) -> float:
         return float(np.linalg.norm(q - start))

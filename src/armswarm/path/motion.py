@@ -87,11 +87,22 @@ class MotionChecker:
         while margins[-1] * 2 < COARSE_MARGIN_PER_REACH * reach:
             margins.append(margins[-1] * 2)
         self.margins = np.array(margins[::-1])
-        self._rungs = [world.with_margin(world.margin + m) for m in self.margins]
-        self.planning_world = self._rungs[-1]
+        self._rung_worlds: dict[int, CollisionWorld] = {}
         model = self.robot.model
         self._to_pinocchio = self.robot.to_pinocchio if model.nq != model.nv else np.asarray
         self._tiny = 1e-9 * reach
+
+    def _rung(self, k: int) -> CollisionWorld:
+        """The world with the margin of rung k (the robot's cached world, looked up on first use)."""
+        world = self._rung_worlds.get(k)
+        if world is None:
+            world = self._rung_worlds[k] = self.world.with_margin(self.world.margin + float(self.margins[k]))
+        return world
+
+    @property
+    def planning_world(self) -> CollisionWorld:
+        """The world with the planning margin (the finest rung)."""
+        return self._rung(len(self.margins) - 1)
 
     # ----------------------------------------------------------------- sampled (planning)
     def samples_between(self, a: np.ndarray, b: np.ndarray, fine: bool = False) -> int:
@@ -148,7 +159,7 @@ class MotionChecker:
             hit = np.empty(len(todo), dtype=bool)
             for k in np.unique(at[todo]):
                 sel = at[todo] == k
-                hit[sel] = self._rungs[k].collide(Qp[todo[sel]])
+                hit[sel] = self._rung(k).collide(Qp[todo[sel]])
             idx = todo
             free = ~hit
             best[idx[free]] = np.minimum(best[idx[free]], at[idx[free]])

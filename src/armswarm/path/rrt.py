@@ -37,6 +37,7 @@ class PathResult:
     time_s: float
     message: str
     certified: bool = False  # every segment proven collision-free (MotionChecker.certify)
+    fast: bool = False  # planned and proven on the fast model (armswarm.path.fast)
 
 
 def path_length(path: np.ndarray) -> float:

@@ -39,7 +39,7 @@ from ..errors import InvalidInputError
 # accelerations are never in a URDF: ACCEL_PER_VELOCITY x the velocity limit, per second.
 DEFAULT_VELOCITY = 1.0
 ACCEL_PER_VELOCITY = 2.0
-TIMINGS = ("auto", "toppra", "stop")
+TIMINGS = ("auto", "blend", "toppra", "stop")
 # The spline's waypoints: each straight segment cut into pieces of at most this joint length (rad).
 SPLINE_KNOT_SPACING_RAD = 0.3
 # toppra's grid: at least this many points, and at most this joint length (rad) between them.
@@ -140,6 +140,68 @@ def _stop_at_waypoints(waypoints: np.ndarray, velocity: np.ndarray, acceleration
     return t, evaluate
 
 
+def _blended(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+             ) -> tuple[float, Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]], np.ndarray]:
+    """(duration, evaluate, corner arcs) of linear segments with parabolic blends (module docstring).
+
+    Segment i is crossed at the constant velocity u_i = (w_{i+1} - w_i) / T_i; at waypoint i a blend of
+    constant acceleration turns u_{i-1} into u_i (u_{-1} = u_K = 0: from and to rest), centred on the
+    time t_i at which the segments' lines pass w_i, lasting tau_i = max_j |u_ij - u_(i-1)j| / a_j. Each
+    T_i starts at the fastest the velocity limits allow and is stretched while two blends would overlap
+    on segment i (tau_i / 2 + tau_(i+1) / 2 > T_i). Velocities stay between segment velocities (within
+    the limits), accelerations within theirs. The start and end blends run along the first and last
+    segments; an interior blend leaves the polyline for the corner triangle (w_i - u_(i-1) tau_i / 2,
+    w_i, w_i + u_i tau_i / 2): the corner arcs (K - 1, 3, nq) are (start point, velocity x tau,
+    acceleration x tau^2) of those blends, in a parameter t in [0, 1], for the collision proof.
+    """
+    deltas = np.diff(waypoints, axis=0)
+    T = np.max(np.abs(deltas) / velocity, axis=1)  # fastest cruise per segment
+    for _ in range(200):
+        u = np.concatenate([np.zeros((1, len(velocity))), deltas / T[:, None], np.zeros((1, len(velocity)))])
+        tau = np.max(np.abs(np.diff(u, axis=0)) / acceleration, axis=1)  # blend at waypoint 0..K
+        overlap = 0.5 * (tau[:-1] + tau[1:]) / T  # > 1: the blends at both ends of segment i overlap
+        if np.all(overlap <= 1.0 + 1e-12):
+            break
+        # slower cruise shortens the blends (velocity changes scale with 1 / T); a little more each round
+        T = np.where(overlap > 1.0, T * np.minimum(np.sqrt(overlap), 1.5) * (1 + 1e-9), T)
+    else:  # pragma: no cover - the stretch converges in a few rounds
+        raise RuntimeError("blend timing did not converge")
+    times = tau[0] / 2 + np.concatenate([[0.0], np.cumsum(T)])  # t_i: the lines pass w_i
+    duration = float(times[-1] + tau[-1] / 2)
+    starts = times - tau / 2
+
+    def evaluate(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=float)
+        # the blend each time falls in, if any; else the segment (cruise) it lies on
+        i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)  # last waypoint time <= t
+        nearer_next = (i + 1 < len(times)) & (t >= starts[np.minimum(i + 1, len(times) - 1)])
+        b = np.where(nearer_next, i + 1, i)  # the blend whose window may hold t
+        inside = np.abs(t - times[b]) <= tau[b] / 2
+        q = np.empty((len(t), waypoints.shape[1]))
+        qd, qdd = np.empty_like(q), np.zeros_like(q)
+        # cruise: on the line of segment i through w_i at t_i
+        seg = np.clip(np.where(t < times[i], i - 1, i), 0, len(deltas) - 1)
+        q[:] = waypoints[seg] + u[seg + 1] * (t - times[seg])[:, None]
+        qd[:] = u[seg + 1]
+        if inside.any():
+            bb, tt = b[inside], t[inside]
+            u_in, u_out, w = u[bb], u[bb + 1], waypoints[bb]
+            s = (tt - starts[bb])[:, None]
+            acc = (u_out - u_in) / np.where(tau[bb] > 0, tau[bb], 1.0)[:, None]
+            q[inside] = w + u_in * (tt - times[bb])[:, None] + 0.5 * acc * s**2
+            qd[inside] = u_in + acc * s
+            qdd[inside] = acc
+        at_end = t >= duration
+        q[at_end], qd[at_end], qdd[at_end] = waypoints[-1], 0.0, 0.0
+        return q, qd, qdd
+
+    inner = np.arange(1, len(waypoints) - 1)
+    arcs = np.stack([waypoints[inner] - u[inner] * (tau[inner] / 2)[:, None], u[inner] * tau[inner][:, None],
+                     (u[inner + 1] - u[inner]) * tau[inner][:, None]], axis=1) if len(inner) else \
+        np.zeros((0, 3, waypoints.shape[1]))
+    return duration, evaluate, arcs
+
+
 def _densified(waypoints: np.ndarray, spacing: float) -> np.ndarray:
     """The polyline with each segment cut into equal pieces of at most ``spacing`` joint length."""
     out = [waypoints[0]]
@@ -216,14 +278,20 @@ class Trajectory:
         if timing == "toppra" and not toppra_available():
             raise InvalidInputError("timing='toppra' needs the toppra package: pip install 'armswarm[path]'")
         stop = _stop_at_waypoints(self.waypoints, self.velocity_limit, self.acceleration_limit)
-        # "auto" skips toppra for one straight segment: its trapezoid is already time-optimal
-        wants_smooth = timing == "toppra" or (timing == "auto" and len(self.waypoints) > 2 and toppra_available())
+        self.corner_arcs = np.zeros((0, 3, self.waypoints.shape[1]))
+        # "auto" blends the corners (a single straight segment keeps its trapezoid: already time-optimal)
         smooth = None
-        if moving and wants_smooth:
-            smooth = _toppra(self.waypoints, self.velocity_limit, self.acceleration_limit)
-        if smooth is not None and (timing == "toppra" or smooth[0] < stop[0]):
-            self.timing = "toppra"
+        if moving and (timing in ("blend", "toppra") or (timing == "auto" and len(self.waypoints) > 2)):
+            if timing == "toppra":
+                smooth = _toppra(self.waypoints, self.velocity_limit, self.acceleration_limit)
+            else:
+                duration, evaluate, arcs = _blended(self.waypoints, self.velocity_limit, self.acceleration_limit)
+                smooth = duration, evaluate
+        if smooth is not None and (timing in ("blend", "toppra") or smooth[0] < stop[0]):
+            self.timing = "toppra" if timing == "toppra" else "blend"
             self.duration, self._evaluate = smooth
+            if self.timing == "blend":
+                self.corner_arcs = arcs
         else:  # "auto" keeps the quicker of the two: around sharp corners stopping is as quick
             self.timing = "stop"
             self.duration, self._evaluate = stop
@@ -293,16 +361,29 @@ def write_trajectory_csv(trajectory: Trajectory, joint_names: list[str], path: s
     return out
 
 
-def prove_timed(motion: Any, trajectory: Trajectory, *, max_points: int = 200_000) -> bool:
+def prove_timed(motion: Any, trajectory: Trajectory, *, max_points: int = 200_000, fast_only: bool = False) -> bool:
     """Prove the timed motion collision-free as executed (the curve, not only its waypoints).
 
-    Between two times ``t0 < t1`` every joint moves at most ``v_j * (t1 - t0)`` (its velocity limit),
-    so every arm point at most ``(t1 - t0) * (v @ radii)``: the interval is proven when the two ends'
-    rungs (:meth:`MotionChecker.rung_of`) add up to more than that; otherwise its middle time is
-    evaluated and the halves are judged the same way.
+    ``"stop"`` follows the proven straight segments exactly. ``"blend"`` leaves them only in its corner
+    blends: those arcs are proven on the fast model (:meth:`FastWorld.prove_arcs
+    <armswarm.fast.world.FastWorld.prove_arcs>`) when the robot has one. Otherwise (and for toppra's
+    spline), between two times ``t0 < t1`` every joint moves at most ``v_j * (t1 - t0)`` (its velocity
+    limit), so every arm point at most ``(t1 - t0) * (v @ radii)``: the interval is proven when the two
+    ends' rungs (:meth:`MotionChecker.rung_of`) add up to more than that; otherwise its middle time is
+    evaluated and the halves are judged the same way. ``fast_only``: give up where the fast model
+    cannot prove (rather than run the slower proof on coal).
     """
     if trajectory.timing == "stop":  # exactly the proven straight segments
         return True
+    fast = motion.world.fast
+    if trajectory.timing == "blend" and fast is not None:
+        if not len(trajectory.corner_arcs):
+            return True
+        proven, _ = fast.prove_arcs(trajectory.corner_arcs)
+        if proven.all():
+            return True
+    if fast_only:
+        return False
     speed = float(trajectory.velocity_limit @ motion.radii)
     t = trajectory.t
     rungs = motion.rung_of(trajectory.q)

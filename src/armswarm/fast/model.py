@@ -1,0 +1,148 @@
+"""The fast model of one robot: its kinematics and conservative collision bodies as flat arrays.
+
+:class:`FastArm` is made automatically from any :class:`~armswarm.Robot` (``robot.fast_arm``, built once
+and cached on the robot) that has only revolute and prismatic joints and collision shapes of the kinds
+:mod:`armswarm.fast.geometry` knows (meshes, convex, boxes, cylinders, capsules, spheres): the joint
+tree as Pinocchio has it (placements, axes), and per collision geometry a :class:`Body` (its hull and a
+sphere cover, which contain it) in its joint's frame. Its *components* are what the kernels report a
+clearance for: each moving body against the obstacles, then each self-collision pair of the robot
+(``robot.self_pair_indices``). ``motion_radii[k]`` bounds, per joint, how far a unit motion of that
+joint moves any point of component k's body (relative to its partner, for a pair: joints above both
+move them together and count 0).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..kinematics import is_prismatic
+from . import kernels
+from .geometry import MAX_SPHERES_PER_BODY, Body, UnsupportedGeometry, body_of, hull_edges
+
+
+def _joint_axis(model: pin.Model, jid: int) -> tuple[int, np.ndarray]:
+    """(0 revolute / 1 prismatic, unit axis in the joint frame) of a 1-DOF joint, from its motion subspace."""
+    joint = model.joints[jid]
+    name = joint.shortname()
+    data = joint.createData()
+    joint.calc(data, pin.neutral(model))
+    motion = np.asarray(data.S, dtype=float).reshape(6)
+    if is_prismatic(joint):
+        kind, axis = 1, motion[:3]
+    elif name.startswith("JointModelR"):  # RX/RY/RZ, unaligned, unbounded (continuous)
+        kind, axis = 0, motion[3:]
+    else:
+        raise UnsupportedGeometry(f"joint {model.names[jid]!r} ({name}) is neither revolute nor prismatic")
+    norm = float(np.linalg.norm(axis))
+    if not norm > 0:
+        raise UnsupportedGeometry(f"joint {model.names[jid]!r} has no axis")
+    return kind, axis / norm
+
+
+class FastArm:
+    """Kinematics and conservative bodies of a robot as arrays for the compiled kernels (module docstring).
+
+    Attributes:
+        arm: the tuple the kernels take.
+        bodies: one :class:`Body` per collision geometry (joint frame).
+        names: the collision geometries' names; ``moving``: indices of those on a moving joint;
+            ``pairs``: (P, 2) the self-collision pairs; ``n_components`` = len(moving) + len(pairs).
+        component_names: a name per component (a body's, or ``"a/b"`` for a pair).
+        fixed: indices of bodies fixed to the world (they enter only the self pairs).
+    """
+
+    def __init__(self, robot: Any, max_spheres: int = MAX_SPHERES_PER_BODY):
+        model, geometry = robot.model, robot.collision_model
+        nj = model.njoints - 1
+        jparent = np.array([model.parents[j] - 1 for j in range(1, nj + 1)], dtype=np.int64)
+        jplace = np.array([model.jointPlacements[j].homogeneous[:3] for j in range(1, nj + 1)], dtype=float)
+        kinds, axes = zip(*(_joint_axis(model, j) for j in range(1, nj + 1)))
+        jq = np.array([model.joints[j].idx_v for j in range(1, nj + 1)], dtype=np.int64)
+        bodies, gjoint, names = [], [], []
+        for obj in geometry.geometryObjects:
+            placement = obj.placement
+            try:
+                body = body_of(obj.geometry, placement.rotation, placement.translation, max_spheres)
+            except UnsupportedGeometry as exc:
+                raise UnsupportedGeometry(f"collision geometry {obj.name!r}: {exc}") from None
+            bodies.append(body)
+            gjoint.append(obj.parentJoint - 1)
+            names.append(obj.name)
+        self.bodies: list[Body] = bodies
+        self.names = names
+        gjoint = np.array(gjoint, dtype=np.int64)
+        balls = [b.bounding_sphere() for b in bodies]
+        gball = np.array([[*c, r] for c, r in balls], dtype=float).reshape(-1, 4)
+        sph = np.concatenate([b.spheres for b in bodies]) if bodies else np.zeros((0, 4))
+        sstart = np.concatenate([[0], np.cumsum([len(b.spheres) for b in bodies])]).astype(np.int64)
+        hv = np.concatenate([b.vertices for b in bodies]) if bodies else np.zeros((0, 3))
+        hstart = np.concatenate([[0], np.cumsum([len(b.vertices) for b in bodies])]).astype(np.int64)
+        hround = np.array([b.rounding for b in bodies], dtype=float)
+        self.moving = np.flatnonzero(gjoint >= 0).astype(np.int64)
+        self.fixed = np.flatnonzero(gjoint < 0).astype(np.int64)
+        self.pairs = np.array(robot.self_pair_indices, dtype=np.int64).reshape(-1, 2)
+        self.n_components = len(self.moving) + len(self.pairs)
+        self.component_names = [names[g] for g in self.moving] + [f"{names[a]}/{names[b]}" for a, b in self.pairs]
+        # per body: how far a unit motion of each joint moves any point of its ball
+        chain = robot.chain
+        body_radii = np.zeros((len(bodies), model.nv))
+        for g, (center, radius) in enumerate(balls):
+            if gjoint[g] >= 0:
+                body_radii[g] = chain.point_radii(int(gjoint[g]) + 1, float(np.linalg.norm(center)) + radius)
+        radii = [body_radii[g] for g in self.moving]
+        for a, b in self.pairs:
+            common = set(_ancestors(model, int(gjoint[a]) + 1)) & set(_ancestors(model, int(gjoint[b]) + 1))
+            both = body_radii[a] + body_radii[b]
+            for jid in common:
+                both[model.joints[jid].idx_v] = 0.0
+            radii.append(both)
+        mrad = np.array(radii, dtype=float).reshape(self.n_components, model.nv)
+        self.motion_radii = mrad
+        self.nq = model.nv
+        self.reach = float(robot.reach)
+        adj_start, adj = _adjacency(bodies, hstart)
+        joints = np.zeros((nj, kernels.ARM_WIDTH))
+        joints[:, kernels.ARM_PARENT] = jparent
+        joints[:, kernels.ARM_KIND] = kinds
+        joints[:, kernels.ARM_Q] = jq
+        joints[:, kernels.ARM_AXIS:kernels.ARM_AXIS + 3] = axes
+        joints[:, kernels.ARM_PLACEMENT:kernels.ARM_PLACEMENT + 12] = jplace.reshape(nj, 12)
+        rows = np.zeros((len(bodies), kernels.BODY_WIDTH))
+        rows[:, kernels.BODY_JOINT] = gjoint
+        rows[:, kernels.BODY_BALL:kernels.BODY_BALL + 4] = gball
+        rows[:, kernels.BODY_ROUNDING] = hround
+        rows[:, kernels.BODY_S0], rows[:, kernels.BODY_S1] = sstart[:-1], sstart[1:]
+        rows[:, kernels.BODY_H0], rows[:, kernels.BODY_H1] = hstart[:-1], hstart[1:]
+        self.arm = (joints, rows, sph, hv, adj_start, adj, self.moving, self.pairs, mrad)
+        # (writeable on purpose: numba types read-only arrays apart, which would compile every kernel twice)
+
+    def __repr__(self) -> str:
+        return (f"FastArm({len(self.bodies)} bodies, {len(self.arm[2])} spheres, {len(self.arm[3])} hull vertices, "
+                f"{self.n_components} components)")
+
+
+def _ancestors(model: pin.Model, jid: int) -> list[int]:
+    """Joint ids from ``jid`` up to the root (``jid`` included; [] for the universe)."""
+    out = []
+    while jid:
+        out.append(jid)
+        jid = model.parents[jid]
+    return out
+
+
+def _adjacency(bodies: list[Body], hstart: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The hulls' vertex graphs in CSR form over the global vertex index (for hill-climbing supports)."""
+    neighbours: list[list[int]] = []
+    for body, offset in zip(bodies, hstart[:-1]):
+        local: list[list[int]] = [[] for _ in range(len(body.vertices))]
+        if len(body.normals):
+            for a, b in hull_edges(body.vertices, body.normals, body.offsets):
+                local[a].append(int(b) + int(offset))
+                local[b].append(int(a) + int(offset))
+        neighbours.extend(local)
+    start = np.concatenate([[0], np.cumsum([len(n) for n in neighbours])]).astype(np.int64)
+    flat = np.array([k for n in neighbours for k in n], dtype=np.int64)
+    return start, flat

@@ -1,0 +1,290 @@
+"""Compiled sampling-based planning over proven motions: RRT-Connect and path simplification.
+
+Both run inside one numba call on the fast model (:mod:`armswarm.fast.kernels`): every node is a
+configuration whose clearances are all positive, every edge a segment :func:`~armswarm.fast.kernels.prove_segment`
+proved, so a path they return is proven collision-free on the exact geometry as it stands (no sampled
+check to certify afterwards).
+
+* :func:`rrt_connect`: Kuffner & LaValle's bidirectional RRT with the CONNECT heuristic: the start
+  tree and a goal tree (rooted at every goal configuration given) take turns growing towards a
+  uniform sample (a step of at most ``step`` in joint space), and the other tree greedily extends
+  towards the new node until it is blocked or joins it. First it tries the straight segment to each
+  goal. Samples come from a seeded xorshift generator: the same seed gives the same path.
+* :func:`simplify`: the farthest-visible pass (from each kept waypoint, the farthest later one it
+  reaches in a proven straight line), then random shortcuts between points anywhere on the path,
+  then the farthest-visible pass again.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .kernels import clearances_at, fk, proof_work, prove_segment, rng_next
+
+# status codes of rrt_connect
+FOUND, START_BLOCKED, GOALS_BLOCKED, NOT_FOUND, TREE_FULL = 0, 1, 2, 3, 4
+
+
+@njit(cache=True)
+def _clear(q: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float, fine: float, work: tuple,
+           out: np.ndarray) -> bool:
+    """Every component's clearance at ``q`` up to ``cap`` into ``out``; True when all are > 0."""
+    ctx, need = work[0], work[4]
+    fk(q, arm[0], ctx[0])
+    need[:] = cap
+    return clearances_at(ctx, arm, obs, need, padding, fine, out)
+
+
+@njit(cache=True)
+def _nearest(nodes: np.ndarray, size: int, q: np.ndarray) -> int:
+    best, bi = np.inf, 0
+    nq = len(q)
+    for i in range(size):
+        d = 0.0
+        for j in range(nq):
+            e = nodes[i, j] - q[j]
+            d += e * e
+            if d >= best:
+                break
+        if d < best:
+            best, bi = d, i
+    return bi
+
+
+@njit(cache=True)
+def _extend(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int, target: np.ndarray,
+            step: float, arm: tuple, obs: tuple, cap: float, padding: float, fine: float, min_bound: float,
+            max_evals: int, work: tuple, new: np.ndarray, cnew: np.ndarray, stats: np.ndarray) -> tuple:
+    """One step of a tree from its nearest node towards ``target``: (new node index or -1, reached target)."""
+    i = _nearest(nodes, size, target)
+    nq = len(target)
+    dist = 0.0
+    for j in range(nq):
+        dist += (target[j] - nodes[i, j]) ** 2
+    dist = np.sqrt(dist)
+    reached = dist <= step
+    scale = 1.0 if reached else step / dist
+    for j in range(nq):
+        new[j] = nodes[i, j] + scale * (target[j] - nodes[i, j])
+    stats[0] += 1
+    # the new node's clearances, each as far as this edge needs (with the near node's) and at least
+    # half its motion bound, so that the node serves the next edges as well
+    ctx, need, mrad = work[0], work[4], arm[8]
+    fk(new, arm[0], ctx[0])
+    for k in range(len(cnew)):
+        bound = 0.0
+        for j in range(nq):
+            bound += abs(new[j] - nodes[i, j]) * mrad[k, j]
+        need[k] = min(cap, max(bound - clear[i, k], 0.5 * bound) * (1.0 + 1e-9) + 1e-12)
+    if not clearances_at(ctx, arm, obs, need, padding, fine, cnew):
+        return -1, False
+    ok, evals = prove_segment(nodes[i], new, clear[i], cnew, arm, obs, cap, padding, fine, min_bound,
+                              max_evals, work)
+    stats[0] += evals
+    if not ok:
+        return -1, False
+    nodes[size] = new
+    clear[size] = cnew
+    parent[size] = i
+    return size, reached
+
+
+@njit(cache=True)
+def _branch(nodes: np.ndarray, parent: np.ndarray, i: int) -> np.ndarray:
+    """Nodes from node i back to its root, (k, nq)."""
+    count, k = 0, i
+    while k >= 0:
+        count += 1
+        k = parent[k]
+    out = np.empty((count, nodes.shape[1]))
+    k, r = i, 0
+    while k >= 0:
+        out[r] = nodes[k]
+        r += 1
+        k = parent[k]
+    return out
+
+
+@njit(cache=True)
+def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: np.ndarray, step: float,
+                max_iter: int, max_nodes: int, seed: np.ndarray, arm: tuple, obs: tuple, cap: float,
+                padding: float, fine: float, min_bound: float, max_evals: int) -> tuple:
+    """(status, path (K, nq), iterations, points evaluated) from ``start`` to any of ``goals`` (G, nq)
+    (module docstring). ``seed``: one uint64, the generator's state (updated)."""
+    nq = len(start)
+    ncomp = arm[8].shape[0]
+    work = proof_work(arm, obs, max_evals)
+    stats = np.zeros(1, dtype=np.int64)
+    empty = np.empty((0, nq))
+    cstart = np.empty(ncomp)
+    if not _clear(start, arm, obs, cap, padding, fine, work, cstart):
+        return START_BLOCKED, empty, 0, 1
+    G = len(goals)
+    cgoals = np.empty((G, ncomp))
+    free_goal = np.zeros(G, dtype=np.bool_)
+    for k in range(G):
+        free_goal[k] = _clear(goals[k], arm, obs, cap, padding, fine, work, cgoals[k])
+    stats[0] += 1 + G
+    if not free_goal.any():
+        return GOALS_BLOCKED, empty, 0, stats[0]
+    for k in range(G):  # the straight segment first
+        if free_goal[k]:
+            ok, evals = prove_segment(start, goals[k], cstart, cgoals[k], arm, obs, cap, padding, fine,
+                                      min_bound, max_evals, work)
+            stats[0] += evals
+            if ok:
+                path = np.empty((2, nq))
+                path[0], path[1] = start, goals[k]
+                return FOUND, path, 0, stats[0]
+    cap_nodes = max_nodes + G + 1
+    nodes = (np.empty((cap_nodes, nq)), np.empty((cap_nodes, nq)))
+    parents = (np.empty(cap_nodes, dtype=np.int64), np.empty(cap_nodes, dtype=np.int64))
+    clears = (np.empty((cap_nodes, ncomp)), np.empty((cap_nodes, ncomp)))
+    sizes = np.zeros(2, dtype=np.int64)
+    nodes[0][0], clears[0][0], parents[0][0] = start, cstart, -1
+    sizes[0] = 1
+    for k in range(G):
+        if free_goal[k]:
+            s = sizes[1]
+            nodes[1][s], clears[1][s], parents[1][s] = goals[k], cgoals[k], -1
+            sizes[1] = s + 1
+    target = np.empty(nq)
+    new = np.empty(nq)
+    cnew = np.empty(ncomp)
+    for it in range(1, max_iter + 1):
+        a = (it + 1) % 2  # the start tree grows first
+        b = 1 - a
+        for j in range(nq):
+            target[j] = lower[j] + rng_next(seed) * (upper[j] - lower[j])
+        if sizes[a] >= max_nodes or sizes[b] >= max_nodes:
+            return TREE_FULL, empty, it, stats[0]
+        ia, _ = _extend(nodes[a], parents[a], clears[a], sizes[a], target, step, arm, obs, cap, padding, fine,
+                        min_bound, max_evals, work, new, cnew, stats)
+        if ia < 0:
+            continue
+        sizes[a] += 1
+        q_new = nodes[a][ia]
+        while sizes[b] < max_nodes:  # CONNECT: the other tree towards the new node
+            ib, reached = _extend(nodes[b], parents[b], clears[b], sizes[b], q_new, step, arm, obs, cap,
+                                  padding, fine, min_bound, max_evals, work, new, cnew, stats)
+            if ib < 0:
+                break
+            sizes[b] += 1
+            if reached:
+                side_a = _branch(nodes[a], parents[a], ia)  # new node -> a's root
+                side_b = _branch(nodes[b], parents[b], ib)  # joined node (== new) -> b's root
+                na, nb = len(side_a), len(side_b)
+                path = np.empty((na + nb - 1, nq))
+                if a == 0:  # start ... new, then b's branch after the joined node
+                    for r in range(na):
+                        path[r] = side_a[na - 1 - r]
+                    for r in range(1, nb):
+                        path[na - 1 + r] = side_b[r]
+                else:
+                    for r in range(nb):
+                        path[r] = side_b[nb - 1 - r]
+                    for r in range(1, na):
+                        path[nb - 1 + r] = side_a[r]
+                return FOUND, path, it, stats[0]
+    return NOT_FOUND, empty, max_iter, stats[0]
+
+
+@njit(cache=True)
+def _farthest_visible(path: np.ndarray, C: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float,
+                      fine: float, min_bound: float, max_evals: int, work: tuple, stats: np.ndarray) -> tuple:
+    """(path, clearances) keeping the start and jumping from each kept waypoint to the farthest later one
+    in proven straight sight."""
+    K = len(path)
+    if K < 3:
+        return path, C
+    keep = np.zeros(K, dtype=np.bool_)
+    keep[0] = True
+    i = 0
+    while i < K - 1:
+        nxt = i + 1
+        for j in range(K - 1, i + 1, -1):
+            ok, evals = prove_segment(path[i], path[j], C[i], C[j], arm, obs, cap, padding, fine, min_bound,
+                                      max_evals, work)
+            stats[0] += evals
+            if ok:
+                nxt = j
+                break
+        keep[nxt] = True
+        i = nxt
+    return path[keep].copy(), C[keep].copy()
+
+
+@njit(cache=True)
+def simplify(path: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs: tuple, cap: float,
+             padding: float, fine: float, min_bound: float, max_evals: int) -> tuple:
+    """(shorter path, points evaluated): module docstring. Every segment of the result is proven."""
+    nq = path.shape[1]
+    ncomp = arm[8].shape[0]
+    work = proof_work(arm, obs, max_evals)
+    stats = np.zeros(1, dtype=np.int64)
+    K = len(path)
+    C = np.empty((K, ncomp))
+    for k in range(K):
+        _clear(path[k], arm, obs, cap, padding, fine, work, C[k])
+    stats[0] += K
+    path, C = _farthest_visible(path, C, arm, obs, cap, padding, fine, min_bound, max_evals, work, stats)
+    pa, pb = np.empty(nq), np.empty(nq)
+    ca, cb = np.empty(ncomp), np.empty(ncomp)
+    for _ in range(attempts):
+        K = len(path)
+        if K < 3:
+            break
+        seg = np.empty(K - 1)
+        total = 0.0
+        for k in range(K - 1):
+            seg[k] = np.sqrt(((path[k + 1] - path[k]) ** 2).sum())
+            total += seg[k]
+        if total <= 0.0:
+            break
+        u, v = rng_next(seed) * total, rng_next(seed) * total
+        if u > v:
+            u, v = v, u
+        # the segments holding u and v
+        i, acc = 0, 0.0
+        while i < K - 2 and acc + seg[i] < u:
+            acc += seg[i]
+            i += 1
+        ti = (u - acc) / seg[i] if seg[i] > 0 else 0.0
+        j, acc2 = 0, 0.0
+        while j < K - 2 and acc2 + seg[j] < v:
+            acc2 += seg[j]
+            j += 1
+        tj = (v - acc2) / seg[j] if seg[j] > 0 else 0.0
+        if j <= i:
+            continue
+        for r in range(nq):
+            pa[r] = path[i, r] + ti * (path[i + 1, r] - path[i, r])
+            pb[r] = path[j, r] + tj * (path[j + 1, r] - path[j, r])
+        old = (seg[i] * (1 - ti)) + seg[i + 1:j].sum() + seg[j] * tj
+        if np.sqrt(((pb - pa) ** 2).sum()) >= old - 1e-9:
+            continue
+        stats[0] += 2
+        if not _clear(pa, arm, obs, cap, padding, fine, work, ca) or \
+                not _clear(pb, arm, obs, cap, padding, fine, work, cb):
+            continue
+        # the pieces path[i] -> pa and pb -> path[j+1] lie on proven segments: only pa -> pb is new
+        ok, evals = prove_segment(pa, pb, ca, cb, arm, obs, cap, padding, fine, min_bound, max_evals, work)
+        stats[0] += evals
+        if not ok:
+            continue
+        n_new = (i + 1) + 2 + (K - j - 1)
+        new_path = np.empty((n_new, nq))
+        new_c = np.empty((n_new, ncomp))
+        new_path[: i + 1], new_c[: i + 1] = path[: i + 1], C[: i + 1]
+        new_path[i + 1], new_c[i + 1] = pa, ca
+        new_path[i + 2], new_c[i + 2] = pb, cb
+        new_path[i + 3:], new_c[i + 3:] = path[j + 1:], C[j + 1:]
+        # drop points that repeat their predecessor (a shortcut from a waypoint itself)
+        keep = np.ones(n_new, dtype=np.bool_)
+        for r in range(1, n_new):
+            if np.sqrt(((new_path[r] - new_path[r - 1]) ** 2).sum()) <= 1e-12:
+                keep[r] = False
+        path, C = new_path[keep].copy(), new_c[keep].copy()
+    path, C = _farthest_visible(path, C, arm, obs, cap, padding, fine, min_bound, max_evals, work, stats)
+    return path, stats[0]
