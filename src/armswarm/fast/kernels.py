@@ -401,13 +401,9 @@ def _world_spheres(T: np.ndarray, W: np.ndarray, stamp: np.ndarray, now: int, B:
 def _body_obstacle(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndarray, W: np.ndarray,
                    stamp: np.ndarray, now: int, B: np.ndarray, SPH: np.ndarray, HV: np.ndarray, ADJS: np.ndarray,
                    ADJ: np.ndarray, O: np.ndarray, PV: np.ndarray, PVI: np.ndarray, PN: np.ndarray,
-                   PNI: np.ndarray, g: int, o: int, cx: float, cy: float, cz: float, best: float,
-                   fine: float) -> float:
-    """min(best, lower bound on the distance of body g (its ball centred at c) to obstacle o): the
-    ball, the sphere cover, GJK on the hull when those come within ``fine`` (module docstring)."""
-    d = point_distance(cx, cy, cz, O, o, PN, PNI) - B[g, BODY_BALL + 3]
-    if d >= best:
-        return best
+                   PNI: np.ndarray, g: int, o: int, d: float, best: float, fine: float) -> float:
+    """min(best, lower bound on the distance of body g to obstacle o), its ball ``d`` from it: the
+    sphere cover, GJK on the hull when those come within ``fine`` (module docstring)."""
     _world_spheres(T, W, stamp, now, B, SPH, g)
     m = _INF
     for s in range(int(B[g, BODY_S0]), int(B[g, BODY_S1])):
@@ -496,8 +492,10 @@ def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding:
             ex, ey, ez = cx - O[o, OBS_BALL], cy - O[o, OBS_BALL + 1], cz - O[o, OBS_BALL + 2]
             reach = best + rg + O[o, OBS_BALL + 3]
             if ex * ex + ey * ey + ez * ez < reach * reach:
-                best = _body_obstacle(T, G, warm, last, W, stamp, now, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI,
-                                      g, o, cx, cy, cz, best, fine + padding)
+                d = point_distance(cx, cy, cz, O, o, PN, PNI) - rg
+                if d < best:
+                    best = _body_obstacle(T, G, warm, last, W, stamp, now, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI,
+                                          g, o, d, best, fine + padding)
         out[i] = best - padding - _SLACK
         if out[i] <= 0.0:
             free = False

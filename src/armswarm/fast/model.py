@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from ..kinematics import is_prismatic
 from . import kernels
+from .tip import TIP_JOINT, TIP_PLACEMENT, TIP_WIDTH
 from .geometry import MAX_SPHERES_PER_BODY, Body, UnsupportedGeometry, body_of, hull_edges
 
 
@@ -116,7 +117,12 @@ class FastArm:
         rows[:, kernels.BODY_ROUNDING] = hround
         rows[:, kernels.BODY_S0], rows[:, kernels.BODY_S1] = sstart[:-1], sstart[1:]
         rows[:, kernels.BODY_H0], rows[:, kernels.BODY_H1] = hstart[:-1], hstart[1:]
-        self.arm = (joints, rows, sph, hv, adj_start, adj, self.moving, self.pairs, mrad)
+        frame = model.frames[robot.tip_frame_id]
+        tip = np.zeros(TIP_WIDTH)
+        tip[TIP_JOINT] = frame.parentJoint - 1
+        tip[TIP_PLACEMENT:TIP_PLACEMENT + 12] = frame.placement.homogeneous[:3].reshape(12)
+        self.planar = bool(robot.is_planar)
+        self.arm = (joints, rows, sph, hv, adj_start, adj, self.moving, self.pairs, mrad, tip)
         # (writeable on purpose: numba types read-only arrays apart, which would compile every kernel twice)
 
     def __repr__(self) -> str:

@@ -17,13 +17,24 @@ check to certify afterwards).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from .kernels import clearances_at, fk, proof_work, prove_segment, rng_next
+from .tip import dls_step, rotation_error, tip_jacobian, tip_pose
 
 # status codes of rrt_connect
 FOUND, START_BLOCKED, GOALS_BLOCKED, NOT_FOUND, TREE_FULL = 0, 1, 2, 3, 4
+# RRT-Connect iterations without a connection after which every root grows its retreat chains; their
+# steps (at most) and damped least squares iterations per step, and the damping.
+RETREAT_AFTER = 50
+RETREAT_STEPS = 30
+RETREAT_ITERATIONS = 2
+RETREAT_DAMPING = 0.05
+# A step that cannot be proven is tried again at this fraction of its length.
+SHORT_STEP = 0.25
 
 
 @njit(cache=True)
@@ -56,7 +67,9 @@ def _nearest(nodes: np.ndarray, size: int, q: np.ndarray) -> int:
 def _extend(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int, target: np.ndarray,
             step: float, arm: tuple, obs: tuple, cap: float, padding: float, fine: float, min_bound: float,
             max_evals: int, work: tuple, new: np.ndarray, cnew: np.ndarray, stats: np.ndarray) -> tuple:
-    """One step of a tree from its nearest node towards ``target``: (new node index or -1, reached target)."""
+    """One step of a tree from its nearest node towards ``target``: (new node index or -1, reached
+    target). A step that cannot be proven is tried once more at a quarter of its length (so that a tree
+    rooted in a tight spot still creeps out of it)."""
     i = _nearest(nodes, size, target)
     nq = len(target)
     dist = 0.0
@@ -65,29 +78,33 @@ def _extend(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int,
     dist = np.sqrt(dist)
     reached = dist <= step
     scale = 1.0 if reached else step / dist
-    for j in range(nq):
-        new[j] = nodes[i, j] + scale * (target[j] - nodes[i, j])
-    stats[0] += 1
-    # the new node's clearances, each as far as this edge needs (with the near node's) and at least
-    # half its motion bound, so that the node serves the next edges as well
     ctx, need, mrad = work[0], work[4], arm[8]
-    fk(new, arm[0], ctx[0])
-    for k in range(len(cnew)):
-        bound = 0.0
+    for attempt in range(2):
+        if attempt == 1:
+            scale *= SHORT_STEP
+            reached = False
         for j in range(nq):
-            bound += abs(new[j] - nodes[i, j]) * mrad[k, j]
-        need[k] = min(cap, max(bound - clear[i, k], 0.5 * bound) * (1.0 + 1e-9) + 1e-12)
-    if not clearances_at(ctx, arm, obs, need, padding, fine, cnew):
-        return -1, False
-    ok, evals = prove_segment(nodes[i], new, clear[i], cnew, arm, obs, cap, padding, fine, min_bound,
-                              max_evals, work)
-    stats[0] += evals
-    if not ok:
-        return -1, False
-    nodes[size] = new
-    clear[size] = cnew
-    parent[size] = i
-    return size, reached
+            new[j] = nodes[i, j] + scale * (target[j] - nodes[i, j])
+        stats[0] += 1
+        # the new node's clearances, each as far as this edge needs (with the near node's) and at least
+        # half its motion bound, so that the node serves the next edges as well
+        fk(new, arm[0], ctx[0])
+        for k in range(len(cnew)):
+            bound = 0.0
+            for j in range(nq):
+                bound += abs(new[j] - nodes[i, j]) * mrad[k, j]
+            need[k] = min(cap, max(bound - clear[i, k], 0.5 * bound) * (1.0 + 1e-9) + 1e-12)
+        if not clearances_at(ctx, arm, obs, need, padding, fine, cnew):
+            continue
+        ok, evals = prove_segment(nodes[i], new, clear[i], cnew, arm, obs, cap, padding, fine, min_bound,
+                                  max_evals, work)
+        stats[0] += evals
+        if ok:
+            nodes[size] = new
+            clear[size] = cnew
+            parent[size] = i
+            return size, reached
+    return -1, False
 
 
 @njit(cache=True)
@@ -107,11 +124,86 @@ def _branch(nodes: np.ndarray, parent: np.ndarray, i: int) -> np.ndarray:
 
 
 @njit(cache=True)
+def _retreat(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int, root: int, toward: np.ndarray,
+             lower: np.ndarray, upper: np.ndarray, planar: bool, step: float, max_nodes: int, arm: tuple, obs: tuple,
+             cap: float, padding: float, fine: float, min_bound: float, max_evals: int, work: tuple) -> int:
+    """Grow the retreat chains of node ``root`` into its tree (the tip backed out in straight lines of
+    ``step``, orientation held for a spatial arm: along the tool's -z, up, towards the base, towards the
+    tip of ``toward``; each step two damped least squares iterations from the last, kept while it stays
+    on the line, free and proven). Returns the tree's new size."""
+    ctx = work[0]
+    T, J, tip = ctx[0], arm[0], arm[9]
+    nq = len(lower)
+    R0, p0, R, p = np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(3)
+    Jac = np.empty((6, nq))
+    e, dq = np.empty(6), np.empty(nq)
+    cur = np.empty(nq)
+    ccur = np.empty(clear.shape[1])
+    fk(toward, J, T)
+    tip_pose(T, tip, R, p)
+    other = p.copy()
+    fk(nodes[root], J, T)
+    tip_pose(T, tip, R0, p0)
+    directions = np.empty((4, 3))
+    directions[0, 0], directions[0, 1], directions[0, 2] = -R0[0, 2], -R0[1, 2], -R0[2, 2]
+    directions[1, 0], directions[1, 1], directions[1, 2] = 0.0, 0.0, 1.0
+    directions[2, 0], directions[2, 1], directions[2, 2] = -p0[0], -p0[1], -p0[2]
+    for k in range(3):
+        directions[3, k] = other[k] - p0[k]
+    rows = 3 if planar else 6
+    used = np.zeros(4, dtype=np.bool_)
+    for d in range(4):
+        if planar:
+            directions[d, 2] = 0.0
+        n = math.sqrt((directions[d] ** 2).sum())
+        if n < 1e-9 or (planar and d < 2):  # a planar arm backs out in its plane: to the base, to the other tip
+            continue
+        directions[d] /= n
+        repeat = False
+        for k in range(d):
+            repeat = repeat or (used[k] and abs((directions[d] * directions[k]).sum()) > 0.99)
+        if repeat:
+            continue
+        used[d] = True
+        prev = root
+        for k in range(1, RETREAT_STEPS + 1):
+            if size >= max_nodes:
+                return size
+            cur[:] = nodes[prev]
+            for _ in range(RETREAT_ITERATIONS):
+                fk(cur, J, T)
+                tip_pose(T, tip, R, p)
+                tip_jacobian(T, J, tip, p, Jac)
+                for r in range(3):
+                    e[r] = p0[r] + k * step * directions[d, r] - p[r]
+                e[3], e[4], e[5] = rotation_error(R0, R)
+                dls_step(Jac, rows, e, RETREAT_DAMPING, dq)
+                for j in range(nq):
+                    cur[j] = min(max(cur[j] + dq[j], lower[j]), upper[j])
+            fk(cur, J, T)
+            tip_pose(T, tip, R, p)
+            off = 0.0
+            for r in range(3):
+                off += (p0[r] + k * step * directions[d, r] - p[r]) ** 2
+            if math.sqrt(off) > 0.5 * step or not _clear(cur, arm, obs, cap, padding, fine, work, ccur):
+                break
+            ok, _ = prove_segment(nodes[prev], cur, clear[prev], ccur, arm, obs, cap, padding, fine, min_bound,
+                                  max_evals, work)
+            if not ok:
+                break
+            nodes[size], clear[size], parent[size] = cur, ccur, prev
+            prev = size
+            size += 1
+    return size
+
+
+@njit(cache=True)
 def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: np.ndarray, step: float,
-                max_iter: int, max_nodes: int, seed: np.ndarray, arm: tuple, obs: tuple, cap: float,
-                padding: float, fine: float, min_bound: float, max_evals: int) -> tuple:
+                max_iter: int, max_nodes: int, seed: np.ndarray, planar: bool, retreat_step: float, arm: tuple,
+                obs: tuple, cap: float, padding: float, fine: float, min_bound: float, max_evals: int) -> tuple:
     """(status, path (K, nq), iterations, points evaluated) from ``start`` to any of ``goals`` (G, nq)
-    (module docstring). ``seed``: one uint64, the generator's state (updated)."""
+    (module docstring). ``seed``: one uint64, the generator's state (updated); ``planar``: the arm
+    moves in a plane; ``retreat_step``: the tip's step of the retreat chains."""
     nq = len(start)
     ncomp = arm[8].shape[0]
     work = proof_work(arm, obs, max_evals)
@@ -153,6 +245,14 @@ def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: 
     new = np.empty(nq)
     cnew = np.empty(ncomp)
     for it in range(1, max_iter + 1):
+        if it == RETREAT_AFTER:  # stuck: every root backs its tip out (:func:`_retreat`)
+            for t in range(2):
+                toward = goals[0] if t == 0 else start
+                for root in range(min(G + 1, sizes[t])):  # the roots come first
+                    if parents[t][root] == -1:
+                        sizes[t] = _retreat(nodes[t], parents[t], clears[t], sizes[t], root, toward, lower, upper,
+                                            planar, retreat_step, max_nodes, arm, obs, cap, padding, fine,
+                                            min_bound, max_evals, work)
         a = (it + 1) % 2  # the start tree grows first
         b = 1 - a
         for j in range(nq):

@@ -36,6 +36,8 @@ MAX_EVALS = 1024
 #: Random shortcuts tried after the farthest-visible pass (each costs a proof; 8 make paths about 6%
 #: shorter than none on MotionBenchMaker, 64 another 5% for five times the simplification's time).
 SHORTCUT_ATTEMPTS = 8
+#: The tip's step of the retreat chains (:mod:`armswarm.fast.planning`), as a fraction of the reach.
+RETREAT_STEP_PER_REACH = 0.01
 #: RRT-Connect's extension length, as a fraction of the joint box's diagonal.
 STEP_PER_DIAGONAL = 0.1
 
@@ -197,8 +199,9 @@ class FastWorld:
             return FastPath(planning.START_BLOCKED, None, np.nan, 0, 0, time.perf_counter() - t0)
         state = np.array([np.uint64(seed) | np.uint64(1)], dtype=np.uint64)
         args = (self._arm, self.obs, self.cap, self.padding, self.fine, self.min_bound, self.max_evals)
-        status, raw, iterations, evals = planning.rrt_connect(start, goals, lower, upper, float(step), int(max_iter),
-                                                              int(max_nodes), state, *args)
+        status, raw, iterations, evals = planning.rrt_connect(
+            start, goals, lower, upper, float(step), int(max_iter), int(max_nodes), state, self.fast_arm.planar,
+            RETREAT_STEP_PER_REACH * self.fast_arm.reach, *args)
         if status != planning.FOUND:
             return FastPath(int(status), None, np.nan, int(iterations), int(evals), time.perf_counter() - t0)
         raw_length = float(np.linalg.norm(np.diff(raw, axis=0), axis=1).sum())
@@ -242,7 +245,7 @@ class FastPath:
 def _without_pairs(arm: tuple) -> tuple:
     """The arm tuple with no self-collision pairs (self_collision=False)."""
     moving = arm[6]
-    return (*arm[:7], np.zeros((0, 2), dtype=np.int64), np.ascontiguousarray(arm[8][: len(moving)]))
+    return (*arm[:7], np.zeros((0, 2), dtype=np.int64), np.ascontiguousarray(arm[8][: len(moving)]), *arm[9:])
 
 
 def fast_world_of(world: Any) -> FastWorld | None:
