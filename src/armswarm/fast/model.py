@@ -20,8 +20,8 @@ import pinocchio as pin
 
 from ..kinematics import is_prismatic
 from . import kernels
-from .tip import TIP_JOINT, TIP_PLACEMENT, TIP_WIDTH
 from .geometry import MAX_SPHERES_PER_BODY, Body, UnsupportedGeometry, body_of, hull_edges
+from .tip import TIP_JOINT, TIP_PLACEMENT, TIP_WIDTH
 
 
 def _joint_axis(model: pin.Model, jid: int) -> tuple[int, np.ndarray]:
