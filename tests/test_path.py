@@ -445,3 +445,17 @@ def test_auto_timing_is_never_slower_than_stopping_and_a_single_segment_is_its_t
     assert Trajectory(arc, *limits, timing="toppra").duration < Trajectory(arc, *limits, timing="stop").duration
     assert Trajectory(_zigzag()[:2], *limits).timing == "stop"
     assert Trajectory(_zigzag()[:2], *limits, timing="toppra").timing == "toppra"  # when asked for
+
+
+def test_the_fast_model_never_calls_free_what_coal_counts_as_touching(planar5):
+    """A polished configuration that leaves link 2 about 1e-6 from obstacle 1: coal counts shapes nearer
+    than its GJK tolerance (1e-6) as touching, so the fast model (which is tighter) must not call it free."""
+    scene = aw.paper_scene(2)
+    q = np.array([0.5743910909088579, 0.20365824375771469, 0.46959667166787, -0.027257745050575797,
+                  -0.3002612186040743])
+    world = planar5.collision_world(scene)
+    assert world.in_collision(q)
+    assert not world.fast.free(q[None])[0]
+    assert world.collides(q)
+    p = aw.plan(planar5, (28.2, 39.31), scene, seed=0, path=False, strategy="swarm")
+    assert p.success and not world.in_collision(p.q)

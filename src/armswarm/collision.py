@@ -70,6 +70,11 @@ def _distance_from_origin(boxes: np.ndarray) -> np.ndarray:
     return np.linalg.norm(gap, axis=1)
 
 
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
+
+
 def default_threads() -> int:
     """Threads for batched collision checks: ``ARMSWARM_COLLISION_THREADS`` if set, else 1.
 
@@ -384,7 +389,14 @@ class CollisionWorld:
     @functools.cached_property
     def fast(self) -> Any:
         """The compiled conservative twin of this world (:class:`armswarm.fast.world.FastWorld`), built
-        once on first use; None when the robot has no fast model (``robot.fast_arm``)."""
+        once on first use and shared by the worlds of the same robot, scene, self-collision and padding
+        (the convex-hull robot's included: it has the same fast model); None when the robot has no fast
+        model (``robot.fast_arm``) or the world has a security margin (the fast model has none)."""
+        if self.margin > 0:
+            return None
+        robot = self.robot.__dict__.get("_exact_robot", self.robot)
+        if robot is not self.robot:
+            return robot.collision_world(self.scene, self_collision=self.self_collision, padding=self.padding).fast
         from .fast.world import fast_world_of
 
         return fast_world_of(self)
@@ -398,15 +410,18 @@ class CollisionWorld:
         near the goal tends to stay free on the short way there, where a random one rarely does.
         """
         if self._free_samples is None:
-            robot = self.robot
-            Q = np.random.default_rng(FREE_SAMPLE_SEED).uniform(robot.lower, robot.upper,
-                                                                 size=(FREE_SAMPLE_SIZE, len(robot.lower)))
-            Q = Q[~self.in_collision(Q)]
-            Q.flags.writeable = False
-            poses = robot.fk_pose(Q) if len(Q) else np.empty((0, 4, 4))
-            poses.flags.writeable = False
-            self._free_samples = (Q, poses)
+            Q, poses = self.robot.uniform_samples
+            free = ~self.in_collision(Q)
+            self._free_samples = (_read_only(Q[free]), _read_only(poses[free]))
         return self._free_samples
+
+    def proven_free(self, Q: np.ndarray) -> np.ndarray:
+        """(S,) True where the fast model proves a configuration (S, nq) free (False everywhere without
+        one): a subset of the free ones, for choosing seeds, never for refusing a configuration."""
+        fast = self.fast
+        if fast is None:
+            return np.zeros(len(Q), dtype=bool)
+        return fast.free(Q)
 
     def with_margin(self, margin: float) -> CollisionWorld:
         """The same robot and scene with another security ``margin`` (the robot's cached world)."""
@@ -464,7 +479,11 @@ class CollisionWorld:
 
     # ----------------------------------------------------------------- unchecked, one configuration
     def collides(self, q: np.ndarray) -> bool:
-        """One configuration, unchecked: ``q`` must be a finite (nq,) float array inside the limits."""
+        """One configuration, unchecked: ``q`` must be a finite (nq,) float array inside the limits. The
+        fast model first (no coal call where it proves ``q`` free), coal where it cannot."""
+        fast = self.fast
+        if fast is not None and fast.free(q[None, :])[0]:
+            return False
         return self.collide_one(q if self._convert is None else self._convert(q[None, :])[0])
 
     # ----------------------------------------------------------------- Pinocchio configurations

@@ -19,7 +19,7 @@ import numpy as np
 
 from .goal import JointGoal, default_tol  # noqa: F401 - default_tol is part of this module's API
 from .optim.base import as_generator
-from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal, prove_timed
+from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal, timed_and_proven
 from .path.ompl_backend import planner_name
 from .problem import Problem, build_problem, check_start_free, infeasible_reason, parse_goal_configuration
 from .report import report, report_infeasible, verify
@@ -142,7 +142,5 @@ def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator
         return q, path_info, None
     limits = joint_limits_for_timing(problem.robot, velocity_scale=settings.velocity_scale,
                                      acceleration_scale=settings.acceleration_scale)
-    trajectory = Trajectory(path_info.path, *limits, timing=settings.timing)
-    if not prove_timed(motion, trajectory, fast_only=path_info.fast):
-        trajectory = Trajectory.stopping_at_waypoints(path_info.path, *limits)
+    trajectory = timed_and_proven(motion, path_info.path, *limits, settings.timing, fast_only=path_info.fast)
     return q, path_info, trajectory

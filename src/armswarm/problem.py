@@ -163,8 +163,13 @@ def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, star
 
 
 def infeasible_reason(problem: Problem) -> str | None:
-    """Why no search can succeed, decided before any: the base or the goal inside an obstacle; else None."""
-    for what, point in (("base", problem.robot.base_position), ("goal", problem.goal.position)):
+    """Why no search can succeed, decided before any: the base inside an obstacle, or the goal when the
+    tip lies inside its own link's geometry (``robot.tip_inside_body``: a flange; a tool point between
+    open fingers may well sit inside the object to grasp); else None."""
+    points = [("base", problem.robot.base_position)]
+    if problem.robot.tip_inside_body:
+        points.append(("goal", problem.goal.position))
+    for what, point in points:
         inside = problem.scene.obstacles_containing(point)
         if inside:
             return (f"the {what} lies inside {', '.join(inside)}, so no collision-free configuration can reach "

@@ -13,6 +13,7 @@ a slow linear one along the limit).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -93,6 +94,10 @@ def solve_local(robot: Any, goal: Goal, q: np.ndarray, *, target: float | None =
     ``max_steps``, or when no step lowers the cost. Returns (q, cost, steps taken).
     """
     target = POLISH_TOL_PER_REACH * robot.reach if target is None else target
+    if getattr(robot, "fast_arm", None) is not None:
+        Q, cost, _, steps = _compiled_lm(robot, goal, robot.clip(q)[None], target, max_steps,
+                                         POLISH_TOL_PER_REACH * robot.reach, None)
+        return Q[0], float(cost[0]), int(steps)
     return _levenberg_marquardt(robot, goal, q, target, max_steps, None, INITIAL_DAMPING_PER_REACH * robot.reach)
 
 
@@ -113,15 +118,20 @@ def log3_batch(R: np.ndarray) -> np.ndarray:
 
 
 def solve_batch(robot: Any, goal: Goal, Q: np.ndarray, *, target: float | None = None, max_steps: int = 20,
-                accept: Callable[[np.ndarray], int | None] | None = None) -> tuple[np.ndarray, np.ndarray, int | None]:
+                accept: Callable[[np.ndarray], int | None] | None = None, world: CollisionWorld | None = None
+                ) -> tuple[np.ndarray, np.ndarray, int | None]:
     """:func:`solve_local` for many seeds at once (rows of ``Q``): one Levenberg-Marquardt step for
     every seed per pass, the linear algebra batched over the seeds.
 
     ``accept(X)`` (optional) is shown the configurations that reached ``target`` in a pass (rows of
     ``X``, in seed order) and returns the index of one to stop at, or None to go on. Returns (Q,
     costs, the accepted row of ``Q`` or None); each row of ``Q`` is its seed's best configuration.
+    A robot with a fast model runs the same steps compiled (:func:`_solve_batch_compiled`), where
+    ``world`` (the one ``accept`` checks in) lets the fast model screen the arrivals.
     """
     target = POLISH_TOL_PER_REACH * robot.reach if target is None else target
+    if getattr(robot, "fast_arm", None) is not None:
+        return _solve_batch_compiled(robot, goal, Q, target, max_steps, accept, world)
     lower, upper = robot.lower, robot.upper
     Q = np.minimum(np.maximum(np.array(Q, dtype=float), lower), upper)
     K, n = Q.shape
@@ -183,6 +193,55 @@ def solve_batch(robot: Any, goal: Goal, Q: np.ndarray, *, target: float | None =
                 if pick is not None:
                     return Q, cost, int(np.flatnonzero(arrived)[pick])
     return Q, cost, None
+
+
+def _compiled_lm(robot: Any, goal: Goal, Q: np.ndarray, target: float, max_steps: int, min_damping: float,
+                 world: CollisionWorld | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The Levenberg-Marquardt loop compiled on the robot's fast model (:func:`armswarm.fast.ik.solve_batch`);
+    ``world``: screen the seeds that arrive on its fast model (None: no screening)."""
+    from .fast import ik
+
+    fast = world.fast if world is not None else None
+    check = fast is not None and not fast.blocked
+    reach = robot.reach
+    rotation = goal.rotation if goal.is_pose else np.eye(3)
+    return ik.solve_batch(
+        np.ascontiguousarray(Q, dtype=float), np.ascontiguousarray(robot.lower, dtype=float),
+        np.ascontiguousarray(robot.upper, dtype=float), np.asarray(goal.position, dtype=float),
+        np.ascontiguousarray(rotation, dtype=float), float(goal.rotation_weight), goal.is_pose, float(target),
+        int(max_steps), INITIAL_DAMPING_PER_REACH * reach, min_damping, 1e3 * reach, check,
+        fast.arm if check else robot.fast_arm.arm, fast.obs if check else _no_obstacles(),
+        fast.padding if check else 0.0, fast.fine if check else 0.0)
+
+
+def _solve_batch_compiled(robot: Any, goal: Goal, Q: np.ndarray, target: float, max_steps: int,
+                          accept: Callable[[np.ndarray], int | None] | None, world: CollisionWorld | None
+                          ) -> tuple[np.ndarray, np.ndarray, int | None]:
+    """:func:`solve_batch` on the robot's fast model (the same steps compiled): with ``accept``, the
+    solve stops at the first pass where a seed reaches the target and the fast model proves it free;
+    ``accept`` sees those (and, when none came, the seeds that arrived unproven, for the exact check)."""
+    from .fast import ik
+
+    Q, cost, status, _ = _compiled_lm(robot, goal, Q, target, max_steps, BATCH_MIN_DAMPING_PER_REACH * robot.reach,
+                                      world if accept is not None else None)
+    if accept is None:
+        return Q, cost, None
+    for wanted in (ik.ARRIVED_FREE, ik.ARRIVED):
+        rows = np.flatnonzero(status == wanted)
+        if len(rows):
+            pick = accept(Q[rows])
+            if pick is not None:
+                return Q, cost, int(rows[pick])
+    return Q, cost, None
+
+
+@functools.lru_cache(maxsize=1)
+def _no_obstacles() -> tuple:
+    """The fast model's obstacle arrays of an empty scene."""
+    from .fast import kernels
+
+    return (np.zeros((0, kernels.OBS_WIDTH)), np.zeros((0, 3)), np.zeros(1, dtype=np.int64), np.zeros((0, 4)),
+            np.zeros(1, dtype=np.int64))
 
 
 def _dls_batch(J: np.ndarray, residual: np.ndarray, damping: np.ndarray, eye: np.ndarray) -> np.ndarray:

@@ -307,6 +307,41 @@ class Robot:
         return self.chain.workspace_radius(self.collision_model)
 
     @functools.cached_property
+    def uniform_samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """(configurations (M, nq), their tip poses (M, 4, 4)), read-only: ``FREE_SAMPLE_SIZE`` uniform
+        configurations in the joint limits from a fixed seed (the same in every process), drawn once
+        per robot; collision worlds pick their free ones (local solvers' seeds near a goal)."""
+        from .collision import FREE_SAMPLE_SEED, FREE_SAMPLE_SIZE
+
+        Q = np.random.default_rng(FREE_SAMPLE_SEED).uniform(self.lower, self.upper, size=(FREE_SAMPLE_SIZE, self.nq))
+        if self.fast_arm is not None:
+            from .fast.tip import tip_poses
+
+            poses = tip_poses(Q, self.fast_arm.arm[0], self.fast_arm.arm[9])
+        else:
+            poses = self.fk_pose(Q)
+        Q.flags.writeable = False
+        poses.flags.writeable = False
+        return Q, poses
+
+    @functools.cached_property
+    def tip_inside_body(self) -> bool:
+        """True when the tip point lies in (or on) a collision geometry of its own rigid link (a flange on the
+        last link): wherever the tip goes, that geometry holds it, so a tip goal inside an obstacle cannot
+        be reached. False for a tool point in free space (between a gripper's open fingers)."""
+        frame = self.model.frames[self.tip_frame_id]
+        probe = coal.Sphere(1e-12)
+        request = coal.DistanceRequest()
+        for obj in self.collision_model.geometryObjects:
+            if obj.parentJoint != frame.parentJoint:
+                continue
+            tip_in_geometry = obj.placement.actInv(frame.placement.translation)
+            here = coal.Transform3s(np.eye(3), np.asarray(tip_in_geometry, dtype=float))
+            if coal.distance(probe, here, obj.geometry, coal.Transform3s(), request, coal.DistanceResult()) <= 1e-9:
+                return True
+        return False
+
+    @functools.cached_property
     def self_check_model(self) -> tuple:
         """(geometry model with the self-collision pairs, data, geometry data, (local ball centres (G, 3),
         radii (G,))) of the robot alone: light checks of a few configurations (collision worlds)."""

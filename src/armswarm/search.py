@@ -59,6 +59,8 @@ Repair = Callable[[np.ndarray, np.random.Generator], np.ndarray]
 
 # Local solves from the world's free samples nearest the goal, first.
 NEAR_SEEDS = 16
+# With a fast model, at most this many times NEAR_SEEDS samples are checked for the nearest free ones.
+NEAR_SEED_CHECKS = 8
 # Then seeds in batches of these sizes (the last one repeated), up to LOCAL_SEEDS in all, before the swarm;
 # when the swarm ends without an answer, up to LATE_SEEDS more uniform seeds.
 LOCAL_BATCHES = (32, 64)
@@ -247,18 +249,28 @@ def _seed_batches(problem: Problem, rng: np.random.Generator, nearest: np.ndarra
 
 
 def _nearest_free_samples(problem: Problem, count: int) -> np.ndarray:
-    """The ``count`` free samples of the search world whose tips are nearest the goal (goal cost)."""
-    goal = problem.goal
-    samples, poses = problem.search.free_samples()
+    """The ``count`` free samples of the search world (``robot.uniform_samples``) whose tips are nearest
+    the goal (goal cost). With a fast model, the samples are checked nearest first on it, a few batches
+    at most (a sample it cannot prove free is skipped: seeds need not be complete); else all of them
+    on the exact geometry, once per world (``world.free_samples``)."""
+    goal, world = problem.goal, problem.search
+    fast = world.fast
+    samples, poses = world.robot.uniform_samples if fast is not None else world.free_samples()
     if not len(samples):
         return np.empty((0, problem.robot.nq))
     distance = goal.position_errors(poses[:, :3, 3])
     if goal.is_pose:
         distance = goal.cost(distance, rotation_angle(goal.rotation, poses[:, :3, :3]))
-    if count < len(distance):  # the count nearest, then in order (ties by index: the same on every machine)
-        near = np.argpartition(distance, count - 1)[:count]
-        return samples[near[np.lexsort((near, distance[near]))]]
-    return samples[np.argsort(distance, kind="stable")]
+    order = np.lexsort((np.arange(len(distance)), distance))  # ties by index: the same on every machine
+    if fast is None:
+        return samples[order[:count]]
+    found: list[np.ndarray] = []
+    for start in range(0, min(len(order), NEAR_SEED_CHECKS * count), 2 * count):
+        batch = samples[order[start:start + 2 * count]]
+        found.extend(batch[world.proven_free(batch)])
+        if len(found) >= count:
+            break
+    return np.array(found[:count]).reshape(-1, problem.robot.nq)
 
 
 def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _Tally,
@@ -281,7 +293,7 @@ def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _
         return int(free[order[0]])
 
     X, costs, pick = solve_batch(world.robot, problem.goal, seeds, target=converged, max_steps=SEED_STEPS,
-                                 accept=accept)
+                                 accept=accept, world=world)
     tally.saw(X, costs, SEED_STEPS)
     tally.evaluations += checked[0]
     if pick is None:

@@ -36,8 +36,9 @@ GJK_ITERATIONS = 24
 GJK_REL_TOL = 1e-7
 # A lower bound of a touching or intersecting pair (any value <= 0 means "may collide").
 _COLLIDES = -1.0e9
-# Subtracted from every clearance: the rounding of the distances computed here (length unit).
-_SLACK = 1e-9
+# Subtracted from every clearance (length unit): coal, the exact reference, counts two shapes nearer than
+# its GJK tolerance (1e-6 by default, absolute) as touching, so nearer than that is never called free here.
+_SLACK = 2e-6
 # Hulls of at most this many vertices are scanned; larger ones are hill-climbed.
 _SCAN_VERTICES = 16
 
@@ -470,7 +471,7 @@ def context(arm: tuple, obs: tuple) -> tuple:
 def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding: float, fine: float,
                   out: np.ndarray) -> bool:
     """Components' clearance lower bounds at the placements ``ctx[0]`` (:func:`fk`) into ``out``:
-    moving bodies first (less ``padding``), then self pairs, each less a slack of 1e-9 for rounding.
+    moving bodies first (less ``padding``), then self pairs, each less a slack of 2e-6 (coal's tolerance).
     Component k is computed only as far as ``need[k]``: its value is min(lower bound, need[k]) (each
     level stops as soon as it reaches that), and it is skipped where ``need[k] <= 0``. Returns True
     when every one computed is > 0. ``ctx``: :func:`context`."""

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import ARM_AXIS, ARM_KIND, ARM_PARENT, ARM_Q
+from .kernels import ARM_AXIS, ARM_KIND, ARM_PARENT, ARM_Q, fk
 
 # The tip row: its joint (-1: the world), its placement in that joint's frame (3 x 4, row-major).
 TIP_JOINT, TIP_PLACEMENT, TIP_WIDTH = 0, 1, 13
@@ -121,3 +121,18 @@ def dls_step(Jac: np.ndarray, rows: int, e: np.ndarray, damping: float, out: np.
         for a in range(rows):
             acc += Jac[a, k] * y[a]
         out[k] = acc
+
+
+@njit(cache=True)
+def tip_poses(Q: np.ndarray, J: np.ndarray, tip: np.ndarray) -> np.ndarray:
+    """(S, 4, 4) tip poses of configurations (S, nq)."""
+    out = np.zeros((len(Q), 4, 4))
+    T = np.empty((len(J) + 1, 3, 4))
+    R, p = np.empty((3, 3)), np.empty(3)
+    for s in range(len(Q)):
+        fk(Q[s], J, T)
+        tip_pose(T, tip, R, p)
+        out[s, :3, :3] = R
+        out[s, :3, 3] = p
+        out[s, 3, 3] = 1.0
+    return out

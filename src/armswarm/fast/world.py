@@ -27,6 +27,8 @@ from .model import FastArm
 
 #: Clearances are reported up to this many times the reach (larger values are capped).
 CAP_PER_REACH = 0.25
+#: :meth:`FastWorld.free` computes clearances only up to this many times the reach (any positive will do).
+FREE_CAP_PER_REACH = 1e-6
 #: GJK on a body's hull refines its spheres' bound when that is below this many times the reach.
 FINE_PER_REACH = 0.02
 #: A proof gives up on a piece whose motion bound is below this many times the reach.
@@ -138,14 +140,16 @@ class FastWorld:
         return best
 
     # ----------------------------------------------------------------- queries
-    def clearances(self, Q: np.ndarray) -> np.ndarray:
-        """(S, nq) -> (S, n_components) lower bounds on each component's exact clearance (capped at ``cap``)."""
+    def clearances(self, Q: np.ndarray, cap: float | None = None) -> np.ndarray:
+        """(S, nq) -> (S, n_components) lower bounds on each component's exact clearance, capped at
+        ``cap`` (default: the world's)."""
         Q = np.ascontiguousarray(np.atleast_2d(np.asarray(Q, dtype=float)))
+        cap = self.cap if cap is None else cap
         if self.blocked:
             return np.full((len(Q), self.n_components), -np.inf)
         if self.n_components == 0:
-            return np.full((len(Q), 0), self.cap)
-        return kernels.clearances(Q, self._arm, self.obs, self.cap, self.padding, self.fine)
+            return np.full((len(Q), 0), cap)
+        return kernels.clearances(Q, self._arm, self.obs, cap, self.padding, self.fine)
 
     def clearance(self, Q: np.ndarray) -> np.ndarray:
         """(S, nq) -> (S,) a lower bound on the exact clearance of the moving geometry (capped at ``cap``;
@@ -165,8 +169,10 @@ class FastWorld:
         return np.minimum(lower, self.fixed_clearance)
 
     def free(self, Q: np.ndarray) -> np.ndarray:
-        """(S, nq) -> (S,) True where the fast model proves the configuration collision-free."""
-        return self.clearance(Q) > 0
+        """(S, nq) -> (S,) True where the fast model proves the configuration collision-free (each
+        component computed only as far as positive: the cheapest question)."""
+        C = self.clearances(Q, cap=FREE_CAP_PER_REACH * self.fast_arm.reach)
+        return (C > 0).all(axis=1)
 
     def prove(self, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, int]:
         """Prove straight segments A[i] -> B[i]: ((K,) bool, points evaluated)."""
@@ -197,7 +203,7 @@ class FastWorld:
             step = STEP_PER_DIAGONAL * float(np.linalg.norm(upper - lower))
         if self.blocked:
             return FastPath(planning.START_BLOCKED, None, np.nan, 0, 0, time.perf_counter() - t0)
-        state = np.array([np.uint64(seed) | np.uint64(1)], dtype=np.uint64)
+        state = np.array([_mixed_seed(seed)], dtype=np.uint64)
         args = (self._arm, self.obs, self.cap, self.padding, self.fine, self.min_bound, self.max_evals)
         status, raw, iterations, evals = planning.rrt_connect(
             start, goals, lower, upper, float(step), int(max_iter), int(max_nodes), state, self.fast_arm.planar,
@@ -227,6 +233,15 @@ class FastWorld:
             return bool(self.free(points)[0])
         proven, _ = self.prove(points[:-1], points[1:])
         return bool(proven.all())
+
+
+def _mixed_seed(seed: int) -> np.uint64:
+    """A non-zero xorshift state from any integer seed (splitmix64's mix: nearby seeds, unrelated states)."""
+    x = (int(seed) + 0x9E3779B97F4A7C15) & 0xFFFFFFFFFFFFFFFF
+    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & 0xFFFFFFFFFFFFFFFF
+    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
+    x ^= x >> 31
+    return np.uint64(x or 1)
 
 
 class FastPath:

@@ -20,6 +20,7 @@ from .timing import (
                      Trajectory,
                      joint_limits_for_timing,
                      prove_timed,
+                     timed_and_proven,
                      toppra_available,
                      write_trajectory_csv,
 )
@@ -27,6 +28,6 @@ from .timing import (
 __all__ = [
     "ACCEL_PER_VELOCITY", "DEFAULT_VELOCITY", "RESOLUTION_PER_REACH", "RRT_GOAL_ATTEMPTS", "TIMINGS", "MotionChecker",
     "PathResult", "Trajectory", "joint_limits_for_timing", "motion_bound", "path_length", "path_to_some_goal",
-    "plan_path", "prove_timed", "rrt_connect", "shortcut", "straight_path", "toppra_available",
+    "plan_path", "prove_timed", "rrt_connect", "timed_and_proven", "shortcut", "straight_path", "toppra_available",
     "write_trajectory_csv",
 ]

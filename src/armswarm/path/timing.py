@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from ..errors import InvalidInputError
 
@@ -140,32 +141,66 @@ def _stop_at_waypoints(waypoints: np.ndarray, velocity: np.ndarray, acceleration
     return t, evaluate
 
 
-def _blended(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
-             ) -> tuple[float, Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]], np.ndarray]:
-    """(duration, evaluate, corner arcs) of linear segments with parabolic blends (module docstring).
+@njit(cache=True)
+def _segment_times(deltas: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> tuple:
+    """(T (K,), tau (K + 1,)): each segment's cruise time and each waypoint's blend time (:func:`_blended`).
+    T starts at the fastest the velocity limits allow and is stretched where the blends at its two ends
+    would overlap; a segment of length 0 (a stop) lasts exactly its two blends."""
+    K, n = deltas.shape
+    T = np.zeros(K)
+    for i in range(K):
+        for j in range(n):
+            T[i] = max(T[i], abs(deltas[i, j]) / velocity[j])
+    tau = np.zeros(K + 1)
+    for _ in range(1000):
+        for i in range(K + 1):  # the velocity change at waypoint i, u_(i-1) -> u_i
+            tau[i] = 0.0
+            for j in range(n):
+                u_in = deltas[i - 1, j] / T[i - 1] if i > 0 and T[i - 1] > 0 else 0.0
+                u_out = deltas[i, j] / T[i] if i < K and T[i] > 0 else 0.0
+                tau[i] = max(tau[i], abs(u_out - u_in) / acceleration[j])
+        changed = False
+        for i in range(K):
+            need = 0.5 * (tau[i] + tau[i + 1])
+            moving = False
+            for j in range(n):
+                moving = moving or deltas[i, j] != 0.0
+            if not moving:
+                T[i] = need
+            elif need > T[i] * (1 + 1e-12):
+                # slower cruise shortens the blends (velocity changes scale with 1 / T)
+                T[i] *= min(math.sqrt(need / T[i]), 1.5) * (1 + 1e-9)
+                changed = True
+        if not changed:
+            return T, tau
+    raise RuntimeError("blend timing did not converge")
+
+
+def _blended(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray, stops: tuple[int, ...] = ()
+             ) -> tuple[float, Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]], np.ndarray,
+                        np.ndarray]:
+    """(duration, evaluate, corner arcs, their waypoints) of linear segments with parabolic blends.
 
     Segment i is crossed at the constant velocity u_i = (w_{i+1} - w_i) / T_i; at waypoint i a blend of
     constant acceleration turns u_{i-1} into u_i (u_{-1} = u_K = 0: from and to rest), centred on the
-    time t_i at which the segments' lines pass w_i, lasting tau_i = max_j |u_ij - u_(i-1)j| / a_j. Each
-    T_i starts at the fastest the velocity limits allow and is stretched while two blends would overlap
-    on segment i (tau_i / 2 + tau_(i+1) / 2 > T_i). Velocities stay between segment velocities (within
-    the limits), accelerations within theirs. The start and end blends run along the first and last
-    segments; an interior blend leaves the polyline for the corner triangle (w_i - u_(i-1) tau_i / 2,
-    w_i, w_i + u_i tau_i / 2): the corner arcs (K - 1, 3, nq) are (start point, velocity x tau,
-    acceleration x tau^2) of those blends, in a parameter t in [0, 1], for the collision proof.
+    time t_i at which the segments' lines pass w_i, lasting tau_i = max_j |u_ij - u_(i-1)j| / a_j
+    (:func:`_segment_times`). Velocities stay between segment velocities (within the limits),
+    accelerations within theirs. The arm comes to rest at the waypoints in ``stops`` (a zero-length
+    segment there). A blend between two moving segments leaves the polyline for the corner triangle
+    (w_i - u_(i-1) tau_i / 2, w_i, w_i + u_i tau_i / 2): the corner arcs (C, 3, nq) are (start point,
+    velocity x tau, acceleration x tau^2) of those blends, in a parameter t in [0, 1], for the
+    collision proof, with the index of each one's waypoint (C,).
     """
+    index = np.arange(len(waypoints))
+    if stops:  # a stop: the waypoint twice
+        index = np.sort(np.concatenate([index, np.asarray(stops, dtype=int)]))
+        waypoints = waypoints[index]
     deltas = np.diff(waypoints, axis=0)
-    T = np.max(np.abs(deltas) / velocity, axis=1)  # fastest cruise per segment
-    for _ in range(200):
-        u = np.concatenate([np.zeros((1, len(velocity))), deltas / T[:, None], np.zeros((1, len(velocity)))])
-        tau = np.max(np.abs(np.diff(u, axis=0)) / acceleration, axis=1)  # blend at waypoint 0..K
-        overlap = 0.5 * (tau[:-1] + tau[1:]) / T  # > 1: the blends at both ends of segment i overlap
-        if np.all(overlap <= 1.0 + 1e-12):
-            break
-        # slower cruise shortens the blends (velocity changes scale with 1 / T); a little more each round
-        T = np.where(overlap > 1.0, T * np.minimum(np.sqrt(overlap), 1.5) * (1 + 1e-9), T)
-    else:  # pragma: no cover - the stretch converges in a few rounds
-        raise RuntimeError("blend timing did not converge")
+    T, tau = _segment_times(np.ascontiguousarray(deltas), np.asarray(velocity, dtype=float),
+                            np.asarray(acceleration, dtype=float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cruise = np.where(T[:, None] > 0, deltas / T[:, None], 0.0)
+    u = np.concatenate([np.zeros((1, len(velocity))), cruise, np.zeros((1, len(velocity)))])
     times = tau[0] / 2 + np.concatenate([[0.0], np.cumsum(T)])  # t_i: the lines pass w_i
     duration = float(times[-1] + tau[-1] / 2)
     starts = times - tau / 2
@@ -195,11 +230,13 @@ def _blended(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarr
         q[at_end], qd[at_end], qdd[at_end] = waypoints[-1], 0.0, 0.0
         return q, qd, qdd
 
+    # corners between two moving segments (a blend from or to rest stays on its segment)
     inner = np.arange(1, len(waypoints) - 1)
+    inner = inner[np.any(u[inner] != 0, axis=1) & np.any(u[inner + 1] != 0, axis=1)]
     arcs = np.stack([waypoints[inner] - u[inner] * (tau[inner] / 2)[:, None], u[inner] * tau[inner][:, None],
                      (u[inner + 1] - u[inner]) * tau[inner][:, None]], axis=1) if len(inner) else \
         np.zeros((0, 3, waypoints.shape[1]))
-    return duration, evaluate, arcs
+    return duration, evaluate, arcs, index[inner]
 
 
 def _densified(waypoints: np.ndarray, spacing: float) -> np.ndarray:
@@ -257,41 +294,47 @@ class Trajectory:
         waypoints: (K, nq) the geometric path, K >= 1.
         velocity_limit, acceleration_limit: (nq,) limits (rad/s, rad/s^2; length unit for prismatic joints).
         dt: sample spacing of ``t``/``q``/``qd``/``qdd`` (s): samples at exactly ``k * dt``, and the
-            last at ``duration``.
-        timing: ``"toppra"``, ``"stop"`` or ``"auto"`` (module docstring): the quicker of the two when
-            toppra is installed, and ``"stop"`` for a single straight segment (its trapezoid is
-            time-optimal already).
+            last at ``duration`` (computed on first use).
+        timing: ``"blend"``, ``"toppra"``, ``"stop"`` or ``"auto"`` (module docstring): ``"auto"`` is
+            the quicker of ``"blend"`` and ``"stop"``, and ``"stop"`` for a single straight segment
+            (its trapezoid is time-optimal already).
+        stops: waypoint indices where a ``"blend"`` motion comes to rest (corners it may not cut).
 
     Attributes:
         t: (T,) sample times [s]; q, qd, qdd: (T, nq) positions, velocities, accelerations.
-        duration [s]; timing: the parameterisation used; waypoints; velocity_limit, acceleration_limit.
+        duration [s]; timing: the parameterisation used; waypoints; velocity_limit, acceleration_limit;
+        corner_arcs, corner_waypoints: the blend's corner cuts ((C, 3, nq) arcs and their waypoint
+        indices, :func:`prove_timed`); stops.
     """
 
     def __init__(self, waypoints: np.ndarray, velocity_limit: np.ndarray, acceleration_limit: np.ndarray,
-                 dt: float = 0.01, *, timing: str = "auto"):
+                 dt: float = 0.01, *, timing: str = "auto", stops: tuple[int, ...] = ()):
         if timing not in TIMINGS:
             raise InvalidInputError(f"timing must be one of {', '.join(TIMINGS)}; got {timing!r}")
         self.waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
         self.velocity_limit = np.asarray(velocity_limit, dtype=float)
         self.acceleration_limit = np.asarray(acceleration_limit, dtype=float)
+        self.stops = tuple(sorted(int(i) for i in stops))
         moving = len(self.waypoints) > 1 and bool(np.any(np.diff(self.waypoints, axis=0)))
         if timing == "toppra" and not toppra_available():
             raise InvalidInputError("timing='toppra' needs the toppra package: pip install 'armswarm[path]'")
         stop = _stop_at_waypoints(self.waypoints, self.velocity_limit, self.acceleration_limit)
         self.corner_arcs = np.zeros((0, 3, self.waypoints.shape[1]))
+        self.corner_waypoints = np.zeros(0, dtype=int)
         # "auto" blends the corners (a single straight segment keeps its trapezoid: already time-optimal)
         smooth = None
         if moving and (timing in ("blend", "toppra") or (timing == "auto" and len(self.waypoints) > 2)):
             if timing == "toppra":
                 smooth = _toppra(self.waypoints, self.velocity_limit, self.acceleration_limit)
             else:
-                duration, evaluate, arcs = _blended(self.waypoints, self.velocity_limit, self.acceleration_limit)
+                duration, evaluate, arcs, corners = _blended(self.waypoints, self.velocity_limit,
+                                                             self.acceleration_limit, self.stops)
                 smooth = duration, evaluate
         if smooth is not None and (timing in ("blend", "toppra") or smooth[0] < stop[0]):
             self.timing = "toppra" if timing == "toppra" else "blend"
             self.duration, self._evaluate = smooth
             if self.timing == "blend":
-                self.corner_arcs = arcs
+                self.corner_arcs, self.corner_waypoints = arcs, corners
         else:  # "auto" keeps the quicker of the two: around sharp corners stopping is as quick
             self.timing = "stop"
             self.duration, self._evaluate = stop
@@ -304,17 +347,44 @@ class Trajectory:
         return cls(waypoints, velocity_limit, acceleration_limit, dt, timing="stop")
 
     def _sample(self, dt: float) -> None:
+        """Set the sample spacing (checked now; the samples are computed when first read)."""
         if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)) \
                 or not (math.isfinite(dt) and dt > 0):
             raise InvalidInputError(f"dt must be a finite number > 0 (seconds), got {dt!r}")
-        dt = float(dt)
-        n = math.floor(self.duration / dt + 1e-9)
-        times = np.arange(n + 1) * dt
-        if self.duration - times[-1] > 1e-9 * max(1.0, self.duration):
-            times = np.append(times, self.duration)
-        self.t = times
-        self.q, self.qd, self.qdd = self.evaluate_all(times)
-        self.dt = dt
+        self.dt = float(dt)
+        self.__dict__.pop("_samples", None)
+
+    @property
+    def _sampled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        samples = self.__dict__.get("_samples")
+        if samples is None:
+            n = math.floor(self.duration / self.dt + 1e-9)
+            times = np.arange(n + 1) * self.dt
+            if self.duration - times[-1] > 1e-9 * max(1.0, self.duration):
+                times = np.append(times, self.duration)
+            samples = (times, *self.evaluate_all(times))
+            self.__dict__["_samples"] = samples
+        return samples
+
+    @property
+    def t(self) -> np.ndarray:
+        """(T,) sample times [s]: exactly ``k * dt``, and the last at ``duration``."""
+        return self._sampled[0]
+
+    @property
+    def q(self) -> np.ndarray:
+        """(T, nq) positions at the sample times."""
+        return self._sampled[1]
+
+    @property
+    def qd(self) -> np.ndarray:
+        """(T, nq) velocities at the sample times."""
+        return self._sampled[2]
+
+    @property
+    def qdd(self) -> np.ndarray:
+        """(T, nq) accelerations at the sample times."""
+        return self._sampled[3]
 
     def evaluate_all(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities and accelerations at ``times`` [s] (clamped to [0, duration])."""
@@ -329,7 +399,7 @@ class Trajectory:
     def sample(self, dt: float) -> Trajectory:
         """The same motion sampled at exactly ``t = k * dt`` (and the last sample at ``duration``)."""
         out = Trajectory.__new__(Trajectory)
-        out.__dict__.update({k: v for k, v in self.__dict__.items() if k not in ("t", "q", "qd", "qdd", "dt")})
+        out.__dict__.update({k: v for k, v in self.__dict__.items() if k not in ("_samples", "dt")})
         out._sample(dt)
         return out
 
@@ -359,6 +429,30 @@ def write_trajectory_csv(trajectory: Trajectory, joint_names: list[str], path: s
         for t, q, qd, qdd in zip(trajectory.t, trajectory.q, trajectory.qd, trajectory.qdd):
             writer.writerow([repr(float(t)), *map(repr, q.tolist()), *map(repr, qd.tolist()), *map(repr, qdd.tolist())])
     return out
+
+
+def timed_and_proven(motion: Any, path: np.ndarray, velocity_limit: np.ndarray, acceleration_limit: np.ndarray,
+                     timing: str = "auto", *, fast_only: bool = False) -> Trajectory:
+    """The path timed as asked and proven as executed (:func:`prove_timed`): a ``"blend"`` motion whose
+    corner arcs the fast model cannot prove comes to rest at those corners instead (at most three
+    rounds); what still fails the proof, or a smooth motion slower than stopping, stops at every waypoint
+    (the proven polyline exactly)."""
+    trajectory = Trajectory(path, velocity_limit, acceleration_limit, timing=timing)
+    stop = None
+    for _ in range(3):
+        if trajectory.timing != "blend" or motion.world.fast is None or not len(trajectory.corner_arcs):
+            break
+        proven, _ = motion.world.fast.prove_arcs(trajectory.corner_arcs)
+        if proven.all():
+            return trajectory
+        stops = (*trajectory.stops, *trajectory.corner_waypoints[~proven])
+        trajectory = Trajectory(path, velocity_limit, acceleration_limit, timing="blend", stops=stops)
+        stop = stop or Trajectory.stopping_at_waypoints(path, velocity_limit, acceleration_limit)
+        if timing == "auto" and trajectory.duration >= stop.duration:
+            return stop
+    if prove_timed(motion, trajectory, fast_only=fast_only):
+        return trajectory
+    return stop or Trajectory.stopping_at_waypoints(path, velocity_limit, acceleration_limit)
 
 
 def prove_timed(motion: Any, trajectory: Trajectory, *, max_points: int = 200_000, fast_only: bool = False) -> bool:
