@@ -20,9 +20,9 @@ from .robot import Robot
 class RobotEntry:
     """How to load one named robot: its URDF (and SRDF), tip frame and joints to lock."""
 
-    urdf: str  # bundled: file name in armswarm.robots; external: path under example-robot-data/robots
+    urdf: str  # bundled: path in armswarm.robots; external: path under example-robot-data/robots
     tip: str | None
-    srdf: str | None = None
+    srdf: str | None = None  # in the same place as the URDF
     locked: dict[str, float] = field(default_factory=dict)
     external: bool = False  # True: from example-robot-data (extra "robots")
     note: str = ""
@@ -35,6 +35,9 @@ CATALOGUE: dict[str, RobotEntry] = {
     "kinova": RobotEntry("kinova_gen3.urdf", "flange",
                          note="7-DOF Kinova Gen3 kinematics from Kinova's published DH table, capsule collision "
                               "(example-robot-data has no Gen3)"),
+    "mbm-panda": RobotEntry("mbm_panda/panda.urdf", "panda_grasptarget", "mbm_panda/panda.srdf",
+                            note="the robowflex Panda of MotionBenchMaker (as VAMP ships it), 7-DOF, OBJ mesh "
+                                 "collision, fingers fixed open; SRDF with named state 'ready'"),
     "panda": RobotEntry("panda_description/urdf/panda.urdf", "panda_hand_tcp", "panda_description/srdf/panda.srdf",
                         {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}, True,
                         "Franka Emika Panda, 7-DOF, mesh collision, fingers locked"),
@@ -81,7 +84,7 @@ def robot_path(name: str) -> Path:
     """Path of a named robot's URDF file (works from a wheel or a source checkout)."""
     entry = _entry(name)
     if not entry.external:
-        return Path(str(resources.files("armswarm.robots").joinpath(entry.urdf)))
+        return _bundled(entry.urdf)
     share = example_robot_data_dir()
     if share is None:
         raise RobotModelError(f"robot {name!r} comes from example-robot-data, which is not installed: "
@@ -112,6 +115,8 @@ def load_robot(name: str | os.PathLike, **kwargs) -> Robot:
         options["package_dirs"] = [share.parent]
         if entry.srdf and (share / "robots" / entry.srdf).is_file():
             options["srdf"] = share / "robots" / entry.srdf
+    elif entry.srdf:
+        options["srdf"] = _bundled(entry.srdf)
     if kwargs.get("package_dirs"):
         kwargs["package_dirs"] = [*options.get("package_dirs", []), *kwargs["package_dirs"]]
     options.update(kwargs)
@@ -133,6 +138,11 @@ def robot_catalogue() -> list[dict[str, str | bool]]:
             available, why = True, "example-robot-data"
         rows.append({"name": name, "available": available, "source": why, "note": entry.note})
     return rows
+
+
+def _bundled(relative: str) -> Path:
+    """A file shipped in ``armswarm.robots`` (a wheel or a source checkout)."""
+    return Path(str(resources.files("armswarm.robots").joinpath(relative)))
 
 
 def _entry(name: str) -> RobotEntry:

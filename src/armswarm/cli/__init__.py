@@ -1,4 +1,4 @@
-"""The ``armswarm`` command: ``plan``, ``bench paper``, ``bench ik``, ``sweep``, ``batch``, ``robots``.
+"""The ``armswarm`` command: ``plan``, ``bench paper``, ``bench ik``, ``bench mbm``, ``sweep``, ``batch``, ``robots``.
 
 Exit codes: 0 success, 1 an honest failed plan, 2 bad input, 130 interrupted, 141 the reader of
 stdout went away (a closed pipe, as ``| head`` does). The command only
@@ -45,7 +45,7 @@ def _report(message: str, *, as_json: bool, kind: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="armswarm", description="Collision-free IK and path planning for robot "
-                     "arms with DE and PSO swarms: plan, bench paper, bench ik, sweep, batch, robots.")
+                     "arms with DE and PSO swarms: plan, bench paper, bench ik, bench mbm, sweep, batch, robots.")
     sub = parser.add_subparsers(dest="command", required=True)
     plan_command.add_parser(sub)
     bench.add_parser(sub)

@@ -1,15 +1,21 @@
-"""``armswarm bench paper`` (the seed paper's Tables 3-5) and ``armswarm bench ik`` (IK against peers)."""
+"""``armswarm bench paper`` (the seed paper's Tables 3-5), ``armswarm bench ik`` (IK against peers) and
+``armswarm bench mbm`` (MotionBenchMaker paths against peers)."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 from ..bench.ik import ALL_SYSTEMS, SYSTEMS
+from ..bench.mbm import ALIASES as MBM_ALIASES
+from ..bench.mbm import SCENARIOS as MBM_SCENARIOS
+from ..bench.mbm import SYSTEMS as MBM_SYSTEMS
 from ..clutter import FAMILIES
+from ..errors import InvalidInputError
 from ..optim import METHODS
-from .common import EXIT_OK, add_output_args, positive_int, seed_int, show_progress
+from .common import EXIT_OK, add_output_args, json_ready, positive_int, seed_int, show_progress
 
 
 def run_paper(args: argparse.Namespace) -> int:
@@ -44,6 +50,48 @@ def run_ik(args: argparse.Namespace) -> int:
     paths = ik.write_outputs(rows, args.out, stem, title)
     if args.json:
         print(json.dumps({"summary": ik.summarise(rows), **{k: str(v) for k, v in paths.items()}}))
+    else:
+        print(paths["md"].read_text())
+        print("written: " + ", ".join(str(p) for p in paths.values()))
+    return EXIT_OK
+
+
+def comma_list(choices: tuple[str, ...], what: str, aliases: dict[str, str] | None = None):
+    """An argparse type: a comma-separated list of ``choices`` (``aliases`` map other names onto them)."""
+    aliases = aliases or {}
+
+    def parse(text: str) -> list[str]:
+        items = [s.strip() for s in text.split(",") if s.strip()]
+        if not items:
+            raise argparse.ArgumentTypeError(f"expected a comma-separated list of {what}, got {text!r}")
+        for item in items:
+            if item not in choices and item not in aliases:
+                raise argparse.ArgumentTypeError(f"unknown {what} {item!r}; choose from {', '.join(choices)}")
+        return list(dict.fromkeys(aliases.get(item, item) for item in items))
+
+    return parse
+
+
+def run_mbm(args: argparse.Namespace) -> int:
+    from ..bench import mbm
+
+    out_dir = Path(args.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InvalidInputError(f"--out {out_dir} is a file; give a folder")
+    try:  # before the work: a folder that cannot be made fails now, not after the run
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInputError(f"--out {out_dir} cannot be created: {exc.strerror or exc}") from None
+    if not os.access(out_dir, os.W_OK):
+        raise InvalidInputError(f"--out {out_dir} cannot be written (permission denied)")
+    problems = mbm.load_problems(args.problems, args.scenarios, args.per_scenario)
+    left_out: dict[str, str] = {}
+    rows = mbm.run(problems, args.systems, seed=args.seed, progress=show_progress(args), left_out=left_out)
+    title = f"MotionBenchMaker, {len(problems)} problems ({', '.join(args.scenarios)}), seed {args.seed}"
+    paths = mbm.write_outputs(rows, out_dir, left_out, title=title)
+    if args.json:
+        print(json.dumps(json_ready({"summary": mbm.summarise(rows), "left_out": left_out,
+                                     **{k: str(v) for k, v in paths.items()}})))
     else:
         print(paths["md"].read_text())
         print("written: " + ", ".join(str(p) for p in paths.values()))
@@ -86,3 +134,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     bi.add_argument("--out", default="bench-out", help="folder for CSV, Markdown and PNG")
     add_output_args(bi)
     bi.set_defaults(func=run_ik)
+
+    bm = b.add_parser("mbm", help="MotionBenchMaker path problems (Panda) against OMPL, roboplan and VAMP",
+                      description="MotionBenchMaker problems (robowflex Panda, joint-space goals): armswarm's plan() "
+                                  "with its defaults, the same on the goal's hand pose, with OMPL's RRTConnect, "
+                                  "roboplan and VAMP, interleaved problem by problem; every returned path re-checked "
+                                  "by an independent exact-mesh model (0.5 degree per joint between samples). Peers "
+                                  "that are not installed are left out, said on stderr.")
+    bm.add_argument("--problems", default=None, metavar="PATH",
+                    help="problems.tar.bz2 or a folder of <scenario>_panda/ folders (default: $ARMSWARM_MBM, else "
+                         "../shared/mbm beside the repository)")
+    bm.add_argument("--scenarios", type=comma_list(MBM_SCENARIOS, "scenario"), default=list(MBM_SCENARIOS),
+                    help=f"comma-separated (default: {','.join(MBM_SCENARIOS)})")
+    bm.add_argument("--per-scenario", type=positive_int, default=None, metavar="N",
+                    help="problems 1..N of each scenario (default: all)")
+    bm.add_argument("--systems", type=comma_list(MBM_SYSTEMS, "system", MBM_ALIASES), default=list(MBM_SYSTEMS),
+                    help=f"comma-separated (default: {','.join(MBM_SYSTEMS)}; 'ompl' = armswarm-ompl)")
+    bm.add_argument("--seed", type=seed_int, default=0)
+    bm.add_argument("--out", default="bench-out", help="folder for mbm.csv, mbm.md and mbm_times.png")
+    add_output_args(bm)
+    bm.set_defaults(func=run_mbm)
