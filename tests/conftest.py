@@ -9,6 +9,15 @@ sys.path.insert(0, str(Path(__file__).parent))  # the tests' own independent hel
 import armswarm as aw  # noqa: E402
 
 
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels() -> None:
+    """The fast model's numba kernels compiled (or loaded from numba's cache) before any test runs: the
+    first compile on a fresh machine takes a minute or two, which no test's time bound is about."""
+    from armswarm.fast import warm_up
+
+    warm_up()
+
+
 @pytest.fixture(scope="session")
 def planar5() -> aw.Robot:
     return aw.load_robot("planar5")

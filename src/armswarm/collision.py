@@ -441,15 +441,22 @@ class CollisionWorld:
         hit = self.collide(self.robot.to_pinocchio(arr))
         return bool(hit[0]) if single else hit
 
+    def in_collision_fast_first(self, Q: np.ndarray) -> np.ndarray:
+        """``in_collision(Q)`` for (S, nq) configurations, the fast model first: coal checks only those
+        it cannot prove free (the same answers: its bodies contain the robot's geometry)."""
+        fast = self.fast
+        if fast is None or not len(Q):
+            return self.in_collision(Q)
+        out = ~fast.free(Q)
+        if out.any():
+            out[out] = self.in_collision(Q[out])
+        return out
+
     def collides_exactly(self, q: Any) -> bool:
         """``in_collision(q)`` for one configuration, the fast model first: where it proves ``q`` free
         (its bodies contain the robot's geometry) no coal call is made; elsewhere coal decides."""
-        fast = self.fast
-        if fast is not None:
-            arr, _ = self.robot.as_batch(q, "q")
-            if fast.free(arr)[0]:
-                return False
-        return bool(self.in_collision(q))
+        arr, _ = self.robot.as_batch(q, "q")
+        return bool(self.in_collision_fast_first(arr)[0])
 
     def any_in_collision(self, Q: Any) -> bool:
         """``in_collision(Q).any()``, stopping at the first colliding configuration (in order)."""

@@ -95,7 +95,9 @@ class ManifoldObjective:
 
     On the manifold the goal error is ~0 and the cost is the penetration (or the shortfall of
     clearance below ``margin``): a colliding member still says how deep it is in, so the swarm
-    moves towards the free part of the manifold. ``gain`` (per length unit) keeps members off the
+    moves towards the free part of the manifold. With a fast model, its clearance lower bound (the
+    sphere covers' depth inside an obstacle) stands in for coal's distance: it only guides the swarm,
+    whose answers are checked exactly. ``gain`` (per length unit) keeps members off the
     goal costlier than any shallow contact. ``n_evals`` counts configurations evaluated.
     """
 
@@ -109,4 +111,9 @@ class ManifoldObjective:
 
     def __call__(self, Q: np.ndarray) -> np.ndarray:
         self.n_evals += len(Q)
-        return self.gain * goal_cost(self.world, self.goal, Q) + np.maximum(0.0, self.margin - self.world.clearance(Q))
+        fast = self.world.fast
+        if fast is not None:  # its clearance lower bound: the spheres' depth where they overlap an obstacle
+            clearance = fast.clearances(Q, cap=self.margin).min(axis=1, initial=self.margin)
+        else:
+            clearance = self.world.clearance(Q)
+        return self.gain * goal_cost(self.world, self.goal, Q) + np.maximum(0.0, self.margin - clearance)

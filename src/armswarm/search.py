@@ -285,7 +285,7 @@ def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _
 
     def accept(X: np.ndarray) -> int | None:
         checked[0] += len(X)
-        free = np.flatnonzero(~world.in_collision(X))
+        free = np.flatnonzero(~world.in_collision_fast_first(X))
         if not len(free):
             return None
         order = _preferred_order(problem, X[free])
@@ -331,7 +331,7 @@ def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: flo
         best_per_iteration.append(np.array(state.x_best))
         on_goal = np.flatnonzero(goal_cost(world, goal, state.X) <= converged)
         if len(on_goal):
-            free = on_goal[~world.in_collision(state.X[on_goal])]
+            free = on_goal[~world.in_collision_fast_first(state.X[on_goal])]
             if len(free):
                 winner.append(np.array(state.X[free[_preferred_order(problem, state.X[free])[0]]]))
                 return True
@@ -381,7 +381,7 @@ def _more_goal_configurations(problem: Problem, rng: np.random.Generator, conver
     X, costs, _ = solve_batch(robot, problem.goal, rng.uniform(robot.lower, robot.upper, size=(seeds, robot.nq)),
                               target=converged, max_steps=SEED_STEPS)
     on_goal = X[costs <= converged]
-    free = on_goal[~world.in_collision(on_goal)] if len(on_goal) else on_goal
+    free = on_goal[~world.in_collision_fast_first(on_goal)] if len(on_goal) else on_goal
     return list(free[_preferred_order(problem, free)]) if len(free) else []
 
 

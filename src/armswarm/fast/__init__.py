@@ -12,3 +12,21 @@ Every clearance it reports is a lower bound on the exact geometry's, so whatever
 on the robot's meshes; where it cannot prove, the exact model (coal) decides. (The package imports none
 of its modules: the kernels compile, or load from numba's cache, on first use.)
 """
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) every kernel a plan uses, on a small planar arm beside a
+    box: a plan with a path, its proof and timing, and a pose goal's local solves. Returns the wall
+    time [s]: a minute or two on a fresh machine, well under a second once cached."""
+    import time
+
+    import numpy as np
+
+    from .. import Box, Robot, plan
+
+    started = time.perf_counter()
+    arm = Robot.planar([1.0, 1.0, 1.0], limits=2.5, name="warm-up")
+    box = Box((0.6, 0.6, 1.0), (1.5, 0.9, 0.0))
+    plan(arm, (1.0, 2.0), box, seed=0)  # around the box: RRT-Connect, shortcuts, blended corners
+    plan(arm, arm.fk_pose(np.array([0.4, 0.3, 0.2])), box, seed=0, path=False)
+    return time.perf_counter() - started

@@ -174,6 +174,14 @@ class FastWorld:
         C = self.clearances(Q, cap=FREE_CAP_PER_REACH * self.fast_arm.reach)
         return (C > 0).all(axis=1)
 
+    def free_one(self, q: np.ndarray, cap: float) -> bool:
+        """One configuration (nq,), unchecked: True when proven free (clearances computed up to ``cap``)."""
+        if self.blocked:
+            return False
+        if self.n_components == 0:
+            return True
+        return bool(kernels.clearances(q.reshape(1, -1), self._arm, self.obs, cap, self.padding, self.fine).min() > 0)
+
     def prove(self, A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, int]:
         """Prove straight segments A[i] -> B[i]: ((K,) bool, points evaluated)."""
         A = np.ascontiguousarray(np.atleast_2d(np.asarray(A, dtype=float)))

@@ -5,8 +5,9 @@ is OMPL's ``RealVectorStateSpace``; a state is valid when it is collision-free i
 world (the same :class:`~armswarm.collision.CollisionWorld` our planner uses), and OMPL's discrete
 motion validator checks a motion at the joint resolution of our sampled check
 (:data:`~armswarm.path.motion.STEP_RAD`). OMPL's path simplifier shortens the path; then the path
-gets the same collision proof and repairs as ours (:func:`~armswarm.path.rrt.plan_path`), so a
-returned path is proven in the same way whichever planner found it.
+gets the same collision proof as ours: on the fast model where the robot has one (which also answers
+the validity checks it can prove, coal the others), else the margin ladder and its repairs
+(:func:`~armswarm.path.rrt.plan_path`), so a returned path is proven whichever planner found it.
 
 OMPL seeds its random generators once per process (``ompl::RNG::setSeed`` before any planner
 exists): the first plan in a process with a given seed is repeatable; later ones draw on from there.
@@ -77,9 +78,14 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
     to_pin = robot.to_pinocchio if robot.model.nq != robot.model.nv else None
     buffer = np.empty(n)
 
-    def valid(state) -> bool:
+    fast = world.fast
+    free_cap = 1e-6 * robot.reach
+
+    def valid(state) -> bool:  # the fast model first: coal only where it cannot prove the state free
         for j in range(n):
             buffer[j] = state[j]
+        if fast is not None and fast.free_one(buffer, free_cap):
+            return True
         return not world.collide_one(buffer if to_pin is None else to_pin(buffer[None])[0])
 
     setup.setStateValidityChecker(valid)
@@ -110,7 +116,10 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
     ends = np.atleast_2d(goal)
     smooth[0], smooth[-1] = start, ends[np.argmin(np.linalg.norm(ends - smooth[-1], axis=1))]  # bit for bit
     deadline = t0 + time_budget_s
-    smooth, repaired, _ = prove_and_repair(motion, smooth, rng, max_iter=10_000, deadline=deadline)
+    if fast is not None and fast.certify(smooth):  # proven on the fast model: no coal proof needed
+        repaired = 0
+    else:
+        smooth, repaired, _ = prove_and_repair(motion, smooth, rng, max_iter=10_000, deadline=deadline)
     elapsed = time.perf_counter() - t0
     if smooth is None:
         return PathResult(None, "none", path_length(raw), math.nan, 0, elapsed,
