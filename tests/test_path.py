@@ -459,3 +459,27 @@ def test_the_fast_model_never_calls_free_what_coal_counts_as_touching(planar5):
     assert world.collides(q)
     p = aw.plan(planar5, (28.2, 39.31), scene, seed=0, path=False, strategy="swarm")
     assert p.success and not world.in_collision(p.q)
+
+
+@pytest.mark.parametrize("timing", ["auto", "blend", "stop", pytest.param("toppra", marks=toppra_needed)])
+@pytest.mark.parametrize("waypoints", [
+    [[0.0, 0.0, 0.0]],                                                   # one waypoint
+    [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],                                  # a repeated one
+    [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]],  # a duplicate inside
+    [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0 + 1e-12, 0.0, 0.0], [1.0, 1.0, 0.0]],  # a nearly repeated one
+    [[0.0, 0.0, 0.0], [1e-4, 0.0, 0.0], [1e-4, 1e-4, 0.0]],              # segments below the joint resolution
+    [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1e-12]],  # the end repeats its predecessor
+])
+def test_every_timing_handles_degenerate_paths(waypoints, timing):
+    """Degenerate paths are cleaned before timing: every timing starts and ends on the given ends, at
+    rest, within the limits, and never raises (toppra on duplicates once raised 'x must be strictly
+    increasing')."""
+    W = np.array(waypoints)
+    v, a = np.array([1.0, 2.0, 0.5]), np.array([2.0, 1.0, 3.0])
+    trajectory = Trajectory(W, v, a, dt=1e-3, timing=timing)
+    q, qd, qdd = trajectory.q, trajectory.qd, trajectory.qdd
+    np.testing.assert_allclose(q[0], W[0], atol=1e-9)
+    np.testing.assert_allclose(q[-1], W[-1], atol=1e-9)
+    assert np.all(np.abs(qd) <= v * (1 + 1e-6)) and np.all(np.abs(qdd) <= a * (1 + 1e-6))
+    np.testing.assert_allclose(qd[-1], 0.0, atol=1e-9)
+    assert trajectory.duration >= 0 and np.all(np.isfinite(q))

@@ -46,6 +46,8 @@ SPLINE_KNOT_SPACING_RAD = 0.3
 # toppra's grid: at least this many points, and at most this joint length (rad) between them.
 TOPPRA_MIN_GRID = 100
 TOPPRA_GRID_SPACING_RAD = 0.02
+# Consecutive waypoints this close on every joint (rad, or length unit) count as one before timing.
+REPEAT_TOL = 1e-9
 # Limits are checked (and restored by slowing down) on samples this far apart in time (s).
 LIMIT_CHECK_DT = 1e-4
 # toppra plans within this fraction of the limits: its piecewise-constant acceleration between grid
@@ -104,6 +106,26 @@ class _Segment:
         ds = np.where(tau < ta, a * tau, np.where(tau < ta + tf, peak, a * left))
         dds = np.where(tau < ta, a, np.where(tau < ta + tf, 0.0, -a))
         return np.clip(s, 0.0, 1.0), ds, dds
+
+
+def cleaned(waypoints: np.ndarray, tol: float = REPEAT_TOL) -> np.ndarray:
+    """The waypoints (K, nq) without those that repeat the previous one within ``tol`` on every joint
+    (a zero-length segment has no direction to time along; toppra's spline needs a strictly increasing
+    parameter). The first and last waypoints stay, exactly as given."""
+    if len(waypoints) < 2:
+        return waypoints
+    keep = np.ones(len(waypoints), dtype=bool)
+    last = waypoints[0]
+    for i in range(1, len(waypoints)):
+        if np.max(np.abs(waypoints[i] - last)) <= tol:
+            keep[i] = False
+        else:
+            last = waypoints[i]
+    if not keep[-1]:  # the end repeats the last kept point: end exactly on the given end
+        kept = np.flatnonzero(keep)
+        keep[kept[-1]] = len(kept) == 1
+        keep[-1] = True
+    return waypoints[keep]
 
 
 def _stop_at_waypoints(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
@@ -265,7 +287,10 @@ def _toppra(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarra
     constraints = [toppra.constraint.JointVelocityConstraint(np.stack([-v, v], axis=1)),
                    toppra.constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1))]
     instance = toppra.algorithm.TOPPRA(constraints, spline, gridpoints=grid, parametrizer="ParametrizeSpline")
-    timed = instance.compute_trajectory(0.0, 0.0)
+    try:
+        timed = instance.compute_trajectory(0.0, 0.0)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError):  # a badly conditioned path: no smooth timing
+        return None
     if timed is None or not math.isfinite(timed.duration) or timed.duration <= 0:
         return None
     raw_duration = float(timed.duration)
@@ -311,11 +336,11 @@ class Trajectory:
                  dt: float = 0.01, *, timing: str = "auto", stops: tuple[int, ...] = ()):
         if timing not in TIMINGS:
             raise InvalidInputError(f"timing must be one of {', '.join(TIMINGS)}; got {timing!r}")
-        self.waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))
+        self.waypoints = cleaned(np.atleast_2d(np.asarray(waypoints, dtype=float)))
         self.velocity_limit = np.asarray(velocity_limit, dtype=float)
         self.acceleration_limit = np.asarray(acceleration_limit, dtype=float)
         self.stops = tuple(sorted(int(i) for i in stops))
-        moving = len(self.waypoints) > 1 and bool(np.any(np.diff(self.waypoints, axis=0)))
+        moving = len(self.waypoints) > 1 and bool(np.max(np.abs(np.diff(self.waypoints, axis=0))) > REPEAT_TOL)
         if timing == "toppra" and not toppra_available():
             raise InvalidInputError("timing='toppra' needs the toppra package: pip install 'armswarm[path]'")
         stop = _stop_at_waypoints(self.waypoints, self.velocity_limit, self.acceleration_limit)
