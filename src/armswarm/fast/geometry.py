@@ -44,6 +44,8 @@ class Body:
         rounding: every point within this distance of the polytope belongs to the body.
         normals, offsets: (F, 3), (F,) the polytope's faces ``n . x <= offset`` (empty for V < 4).
         spheres: (S, 4) centre (3) and radius of each sphere of the cover.
+        edges: (E, 2) vertex pairs that hold every edge of the polytope (and perhaps diagonals of its
+            faces: harmless, they lie in it).
     """
 
     vertices: np.ndarray
@@ -51,6 +53,7 @@ class Body:
     normals: np.ndarray
     offsets: np.ndarray
     spheres: np.ndarray
+    edges: np.ndarray
 
     def transformed(self, rotation: np.ndarray, translation: np.ndarray) -> Body:
         """The same body moved by the rigid transform x -> rotation @ x + translation."""
@@ -58,7 +61,7 @@ class Body:
         spheres = self.spheres.copy()
         spheres[:, :3] = spheres[:, :3] @ R.T + p
         normals = self.normals @ R.T
-        return Body(self.vertices @ R.T + p, self.rounding, normals, self.offsets + normals @ p, spheres)
+        return Body(self.vertices @ R.T + p, self.rounding, normals, self.offsets + normals @ p, spheres, self.edges)
 
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
         """(centre, radius) of a ball that contains the body."""
@@ -135,8 +138,9 @@ def _cell_polytope_points(vertices: np.ndarray, edges: np.ndarray, normals: np.n
 
 
 def hull_edges(vertices: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """(E, 2) vertex pairs that hold every edge of the polytope: pairs of vertices sharing two faces
-    whose planes they lie on (and more pairs is harmless: their segments lie in the polytope)."""
+    """(E, 2) vertex pairs that hold every edge of a small polytope: pairs of vertices sharing two faces
+    whose planes they lie on (and more pairs is harmless: their segments lie in the polytope). Costs
+    V^2 F: for hulls of meshes, the edges of coal's hull triangles are used instead."""
     on = np.abs(vertices @ normals.T - offsets) <= 1e-9 * max(1.0, float(np.abs(vertices).max()))  # (V, F)
     shared = on.astype(np.int32) @ on.T.astype(np.int32)  # faces two vertices share
     i, j = np.nonzero(np.triu(shared >= 2, k=1))
@@ -144,7 +148,7 @@ def hull_edges(vertices: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -
 
 
 def sphere_cover(vertices: np.ndarray, normals: np.ndarray, offsets: np.ndarray, rounding: float = 0.0,
-                 max_spheres: int = MAX_SPHERES_PER_BODY) -> np.ndarray:
+                 max_spheres: int = MAX_SPHERES_PER_BODY, edges: np.ndarray | None = None) -> np.ndarray:
     """(S, 4) spheres whose union contains the rounded polytope (module docstring): a grid of at most
     ``max_spheres`` cells over the principal axes, one ball per non-empty cell, radii grown by ``rounding``."""
     vertices = np.asarray(vertices, dtype=float)
@@ -159,7 +163,7 @@ def sphere_cover(vertices: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
     local_offsets = offsets - normals @ mean
     lo, hi = local.min(axis=0), local.max(axis=0)
     extent = np.maximum(hi - lo, 1e-12)
-    edges = hull_edges(local, local_normals, local_offsets)
+    edges = hull_edges(local, local_normals, local_offsets) if edges is None else edges
     best = None
     for size in sorted({float(e) / k for e in extent for k in range(1, max_spheres + 1)}, reverse=True):
         counts = np.maximum(1, np.ceil(extent / size - 1e-9)).astype(int)
@@ -217,29 +221,35 @@ def _prism_polytope(radius: float, half_length: float) -> tuple[np.ndarray, np.n
     return vertices, normals, np.concatenate([offsets, [half_length, half_length]])
 
 
-def _convex_parts(convex: coal.Convex) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _convex_parts(convex: coal.Convex) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(vertices, normals, offsets ``n . x <= offset``, edges) of a coal convex (its triangles' edges)."""
     points = np.array(convex.points(), dtype=float).reshape(-1, 3)
     normals = np.array(convex.normals(), dtype=float).reshape(-1, 3)
     offsets = -np.array(convex.offsets(), dtype=float).reshape(-1)  # coal: n . x + offset <= 0 inside
     slack = 1e-12 * max(1.0, float(np.abs(points).max()))
-    return points, normals, offsets + slack
+    triangles = np.array([[int(t[k]) for k in range(3)] for t in map(convex.polygons, range(convex.num_polygons))],
+                         dtype=np.int64).reshape(-1, 3)
+    edges = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
+    return points, normals, offsets + slack, np.unique(edges, axis=0)
 
 
-def polytope_of(shape: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """(vertices, normals, offsets, rounding) of a rounded polytope containing a coal shape, in its own frame."""
+def polytope_of(shape: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """(vertices, normals, offsets, edges, rounding) of a rounded polytope containing a coal shape, in its
+    own frame (:class:`Body`)."""
     swept = float(shape.getSweptSphereRadius()) if hasattr(shape, "getSweptSphereRadius") else 0.0
     empty = np.zeros((0, 3)), np.zeros(0)
+    no_edges = np.zeros((0, 2), dtype=np.int64)
     if isinstance(shape, coal.Box):
         v, n, o = _box_polytope(np.asarray(shape.halfSide, dtype=float))
-        return v, n, o, swept
+        return v, n, o, hull_edges(v, n, o), swept
     if isinstance(shape, coal.Sphere):
-        return np.zeros((1, 3)), *empty, float(shape.radius) + swept
+        return np.zeros((1, 3)), *empty, no_edges, float(shape.radius) + swept
     if isinstance(shape, coal.Capsule):
         h = float(shape.halfLength)
-        return np.array([[0.0, 0.0, -h], [0.0, 0.0, h]]), *empty, float(shape.radius) + swept
+        return np.array([[0.0, 0.0, -h], [0.0, 0.0, h]]), *empty, np.array([[0, 1]]), float(shape.radius) + swept
     if isinstance(shape, coal.Cylinder):
         v, n, o = _prism_polytope(float(shape.radius), float(shape.halfLength))
-        return v, n, o, swept
+        return v, n, o, hull_edges(v, n, o), swept
     if isinstance(shape, coal.Convex):
         return (*_convex_parts(shape), swept)
     if isinstance(shape, coal.BVHModelBase):
@@ -257,12 +267,12 @@ def polytope_of(shape: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray, 
 def body_of(shape: coal.CollisionGeometry, rotation: np.ndarray, translation: np.ndarray,
             max_spheres: int = MAX_SPHERES_PER_BODY) -> Body:
     """The :class:`Body` of a coal shape placed by (rotation, translation) (module docstring)."""
-    vertices, normals, offsets, rounding = polytope_of(shape)
+    vertices, normals, offsets, edges, rounding = polytope_of(shape)
     if isinstance(shape, (coal.Sphere,)):
         spheres = np.array([[0.0, 0.0, 0.0, rounding * (1 + 1e-12)]])
     else:
-        spheres = sphere_cover(vertices, normals, offsets, rounding, max_spheres)
-    return Body(vertices, rounding, normals, offsets, spheres).transformed(rotation, translation)
+        spheres = sphere_cover(vertices, normals, offsets, rounding, max_spheres, edges if len(normals) else None)
+    return Body(vertices, rounding, normals, offsets, spheres, edges).transformed(rotation, translation)
 
 
 # ------------------------------------------------------------------------------------------ obstacles
@@ -309,8 +319,8 @@ def obstacle_of(shape: coal.CollisionGeometry, rotation: np.ndarray, translation
         r, h = float(shape.radius), float(shape.halfLength)
         kind, size, radius = CAPSULE, np.array([r, h, 0, 0]), r + h
     else:
-        vertices, normals, offsets, rounding = polytope_of(shape)
-        body = Body(vertices, rounding, normals, offsets, np.zeros((0, 4))).transformed(R, p)
+        vertices, normals, offsets, edges, rounding = polytope_of(shape)
+        body = Body(vertices, rounding, normals, offsets, np.zeros((0, 4)), edges).transformed(R, p)
         center, radius = body.bounding_sphere()
         return ObstacleShape(POLYTOPE, np.eye(3), np.zeros(3), np.zeros(4), body.rounding, body.vertices,
                              body.normals, body.offsets, center, radius)

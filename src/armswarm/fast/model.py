@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from ..kinematics import is_prismatic
 from . import kernels
-from .geometry import MAX_SPHERES_PER_BODY, Body, UnsupportedGeometry, body_of, hull_edges
+from .geometry import MAX_SPHERES_PER_BODY, Body, UnsupportedGeometry, body_of
 from .tip import TIP_JOINT, TIP_PLACEMENT, TIP_WIDTH
 
 
@@ -145,7 +145,7 @@ def _adjacency(bodies: list[Body], hstart: np.ndarray) -> tuple[np.ndarray, np.n
     for body, offset in zip(bodies, hstart[:-1]):
         local: list[list[int]] = [[] for _ in range(len(body.vertices))]
         if len(body.normals):
-            for a, b in hull_edges(body.vertices, body.normals, body.offsets):
+            for a, b in body.edges:
                 local[a].append(int(b) + int(offset))
                 local[b].append(int(a) + int(offset))
         neighbours.extend(local)
