@@ -518,6 +518,25 @@ def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding:
 
 
 @njit(cache=True)
+def fixed_clearance(arm: tuple, obs: tuple, fixed: np.ndarray, cap: float) -> float:
+    """A lower bound on the distance of the bodies fixed to the world (``fixed``: their indices) to the
+    obstacles, up to ``cap`` (GJK run to convergence; less the slack): constant, so the components leave
+    them out."""
+    T, G, warm, W, stamp, counter, last = context(arm, obs)
+    B, SPH, HV, ADJS, ADJ = arm[1], arm[2], arm[3], arm[4], arm[5]
+    O, PV, PVI, PN, PNI = obs
+    best = cap + _SLACK
+    for g in fixed:
+        cx, cy, cz, rg = B[g, 1], B[g, 2], B[g, 3], B[g, BODY_BALL + 3]
+        for o in range(len(O)):
+            d = point_distance(cx, cy, cz, O, o, PN, PNI) - rg
+            if d < best:
+                best = _body_obstacle(T, G, warm, last, W, stamp, 0, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI, g, o, d,
+                                      best, _INF)
+    return best - _SLACK
+
+
+@njit(cache=True)
 def clearances(Q: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float, fine: float) -> np.ndarray:
     """(S, nq) configurations -> (S, components) clearance lower bounds, each up to ``cap``
     (:func:`clearances_at`)."""

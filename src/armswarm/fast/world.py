@@ -98,7 +98,10 @@ class FastWorld:
         return self._arm
 
     def _fixed_bodies_touch(self, world: Any) -> bool:
-        """True when a robot geometry fixed to the world collides with an obstacle (exact, once, with coal)."""
+        """True when a robot geometry fixed to the world collides with an obstacle: proven apart on the fast
+        model (its hulls) where it can, else coal decides (once)."""
+        if not len(self.fast_arm.fixed) or self.fixed_clearance > 0:
+            return False
         request = coal.CollisionRequest()
         return any(coal.collide(shape, here, piece, there, request, coal.CollisionResult())
                    for _, shape, here, piece, there in self._fixed_pairs(0.0))
@@ -129,15 +132,13 @@ class FastWorld:
 
     @functools.cached_property
     def fixed_clearance(self) -> float:
-        """The distance of the robot's geometry fixed to the world (a base) to the obstacles (coal, once):
-        constant, so the kernels leave it out; the clearances of whole configurations include it."""
-        best = np.inf
-        request = coal.DistanceRequest()
-        for apart, shape, here, piece, there in self._fixed_pairs(np.inf):
-            if apart >= best:
-                break
-            best = min(best, float(coal.distance(shape, here, piece, there, request, coal.DistanceResult())))
-        return best
+        """A lower bound on the distance of the robot's geometry fixed to the world (a base) to the obstacles
+        (its hull's distance, within GJK's tolerance): constant, so the kernels leave it out; the clearances
+        of whole configurations include it."""
+        fixed = self.fast_arm.fixed
+        if not len(fixed) or not len(self.obs[0]):
+            return np.inf
+        return float(kernels.fixed_clearance(self.fast_arm.arm, self.obs, fixed, np.inf))
 
     # ----------------------------------------------------------------- queries
     def clearances(self, Q: np.ndarray, cap: float | None = None) -> np.ndarray:
