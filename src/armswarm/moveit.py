@@ -112,8 +112,9 @@ def _compose(outer: tuple[np.ndarray, np.ndarray], inner: tuple[np.ndarray, np.n
 # ------------------------------------------------------------------------------------------ shapes
 def _shape(kind: Any, dimensions: Any, pose: tuple[np.ndarray, np.ndarray], name: str, what: str) -> dict[str, Any]:
     """The scene-file table of a MoveIt primitive ``kind`` with its ``dimensions`` at ``pose`` (world)."""
-    if isinstance(kind, bool):
-        kind = None
+    if isinstance(kind, bool) or not isinstance(kind, (str, int)):  # a list or a mapping is no type (nor a key)
+        raise SceneError(f"{what} has type {_short(kind)}; supported: box, sphere, cylinder "
+                         "(shape_msgs/SolidPrimitive 1, 2, 3)")
     if isinstance(kind, int):
         kind = _PRIMITIVE_NUMBERS.get(kind, kind)
     kind = kind.lower() if isinstance(kind, str) else kind
@@ -164,7 +165,8 @@ def _collision_objects(data: Any) -> list[Any]:
     if not isinstance(world, Mapping):
         raise SceneError(f"a PlanningScene's 'world' must be a mapping, got {_short(world)}")
     octomap = world.get("octomap")
-    if isinstance(octomap, Mapping) and (octomap.get("octomap") or {}).get("data"):
+    inner = octomap.get("octomap") if isinstance(octomap, Mapping) else None
+    if isinstance(inner, Mapping) and inner.get("data"):
         raise SceneError("the scene holds an octomap; octomaps are not read (only boxes, spheres and cylinders)")
     objects = world.get("collision_objects", [] if "world" in data else None)
     if objects is None:
@@ -191,9 +193,9 @@ def _object_obstacles(obj: Any, index: int, world_frames: tuple[str, ...]) -> li
         raise SceneError(f"{label} is given in frame {frame!r}; MoveIt scenes are read in the world frame (the "
                          f"robot's root at the origin): frames read as the world are {list(world_frames)} "
                          "(pass world_frames= to add one)")
-    for key in ("meshes", "planes"):
+    for key, shape in (("meshes", "mesh"), ("planes", "plane")):
         if obj.get(key):
-            raise SceneError(f"{label} has {key}: it is {_UNSUPPORTED_SHAPES[key[:-1]]}")
+            raise SceneError(f"{label} has {key}: it is {_UNSUPPORTED_SHAPES[shape]}")
     primitives = obj.get("primitives") or []
     poses = obj.get("primitive_poses") or []
     if not isinstance(primitives, list) or not isinstance(poses, list):
@@ -305,6 +307,8 @@ def scene_data_from_text(text: str, *, source: str = "<.scene text>") -> dict[st
             obstacles.append(_shape(kind, list(dims), pose, oid if count == 1 else f"{oid}/{k}", what))
         if new_format:
             subframes = lines.numbers(1, f"{label} subframe count")[0]
+            if subframes != int(subframes) or subframes < 0:
+                raise SceneError(f"{label}: the subframe count must be a whole number, got {subframes:g}")
             for _ in range(int(subframes)):  # named frames on the object: not obstacles
                 lines.next(f"{label} subframe name")
                 lines.pose(f"{label} subframe")

@@ -256,7 +256,7 @@ def _closest_on_triangle(S: np.ndarray, ia: int, ib: int, ic: int, vr: int, fr: 
         S[fr, 0], S[fr, 1], S[fr, 2] = bx, by, bz
         return 1
     vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0 and d1 - d3 > 0.0:  # (d1 - d3 = |ab|^2: 0 for a repeated vertex)
         t = d1 / (d1 - d3)
         S[vr, 0], S[vr, 1], S[vr, 2] = ax + t * abx, ay + t * aby, az + t * abz
         S[fr, 0], S[fr, 1], S[fr, 2] = ax, ay, az
@@ -269,14 +269,14 @@ def _closest_on_triangle(S: np.ndarray, ia: int, ib: int, ic: int, vr: int, fr: 
         S[fr, 0], S[fr, 1], S[fr, 2] = cx, cy, cz
         return 1
     vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0 and d2 - d6 > 0.0:
         t = d2 / (d2 - d6)
         S[vr, 0], S[vr, 1], S[vr, 2] = ax + t * acx, ay + t * acy, az + t * acz
         S[fr, 0], S[fr, 1], S[fr, 2] = ax, ay, az
         S[fr + 1, 0], S[fr + 1, 1], S[fr + 1, 2] = cx, cy, cz
         return 2
     va = d3 * d6 - d5 * d4
-    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0 and (d4 - d3) + (d5 - d6) > 0.0:
         t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
         S[vr, 0], S[vr, 1], S[vr, 2] = bx + t * (cx - bx), by + t * (cy - by), bz + t * (cz - bz)
         S[fr, 0], S[fr, 1], S[fr, 2] = bx, by, bz
