@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import math
 import os
 import platform
 import shutil
@@ -20,7 +21,7 @@ import pinocchio as pin
 
 from ..errors import InvalidInputError
 from ..tables import markdown_table
-from . import core_bench, ik, mbm, optim_bench, paper, path_bench, path_clutter, scale_bench
+from . import core_bench, fast_bench, ik, mbm, optim_bench, paper, path_bench, path_clutter, scale_bench
 
 
 def machine_line() -> str:
@@ -117,18 +118,73 @@ def _clutter_path_section(runs: dict[str, list[dict]]) -> str:
     return "\n".join(parts)
 
 
-def run_mbm(out: str, per_scenario: int, source: str | None = None) -> tuple[str, bool]:
-    """The MotionBenchMaker section's Markdown (``mbm.markdown``; every system installed here), and whether
-    its plot was written; a line saying why when the problems are not found."""
+def run_mbm(out: str, per_scenario: int, source: str | None = None) -> tuple[str, bool, list[dict]]:
+    """The MotionBenchMaker section's Markdown (``mbm.markdown``; every system installed here), whether
+    its plot was written, and its rows; a line saying why when the problems are not found."""
     try:
         problems = mbm.load_problems(source, per_scenario=per_scenario)
     except InvalidInputError as exc:
         print(f"MotionBenchMaker left out: {exc}", flush=True)
-        return f"Not run on this machine: {exc}.\n", False
+        return f"Not run on this machine: {exc}.\n", False, []
     left_out: dict[str, str] = {}
     rows = mbm.run(problems, mbm.SYSTEMS, progress="lines", left_out=left_out)
     paths = mbm.write_outputs(rows, out, left_out)
-    return mbm.markdown(rows, left_out), "png" in paths
+    return mbm.markdown(rows, left_out), "png" in paths, rows
+
+
+def targets_table(mbm_rows: list[dict], costs: dict, paper_rows: list[dict], ik_rows: list[dict]) -> str:
+    """Issue #21's speed targets against this run's numbers: met or missed, with the measurement."""
+    def summary(system: str) -> dict | None:
+        return next((s for s in mbm.summarise(mbm_rows) if s["scenario"] == "all" and s["system"] == system), None)
+
+    ours, pose, vamp = summary("armswarm"), summary("armswarm-pose"), summary("vamp")
+    lines = ["| target | measured | met |", "|---|---|:-:|"]
+
+    def add(target: str, measured: str, met: bool | None) -> None:
+        lines.append(f"| {target} | {measured} | {'yes' if met else 'no' if met is not None else '-'} |")
+
+    if ours is not None:
+        add("MBM joint goals: every problem solved, every path exact-collision-free",
+            f"{ours['valid']}/{ours['problems']} valid, {ours['colliding']} colliding",
+            ours["valid"] == ours["problems"])
+        vamp_ms = vamp["median_ms"] if vamp is not None else math.inf
+        add("MBM joint goals: median wall time <= VAMP's in the same run and <= 2 ms",
+            f"{ours['median_ms']:.2f} ms (VAMP {vamp_ms:.2f} ms)" if vamp else f"{ours['median_ms']:.2f} ms (no VAMP)",
+            ours["median_ms"] <= min(2.0, vamp_ms))
+        add("MBM joint goals: p95 <= 20 ms", f"{ours['p95_ms']:.1f} ms", ours["p95_ms"] <= 20.0)
+    if pose is not None:
+        add("MBM pose goals (IK + path): median <= 5 ms", f"{pose['median_ms']:.2f} ms ({pose['valid']}/"
+            f"{pose['problems']} valid)", pose["median_ms"] <= 5.0)
+    for r in paper_rows:
+        add(f"paper scene {r['scene']} with path: median <= 1 ms", f"{r['with_path_ms']:.2f} ms",
+            r["with_path_ms"] <= 1.0)
+    def median(family: str, system: str) -> float:
+        t = [r["time_s"] for r in ik_rows if r["family"] == family and r["system"] == system]
+        return 1e3 * float(np.median(t)) if t else math.nan
+
+    for family in dict.fromkeys(r["family"] for r in ik_rows):
+        a, k = median(family, "armswarm"), median(family, "klampt")
+        if math.isfinite(k):
+            add(f"clutter IK ({family}, Panda, position): median <= Klamp't's", f"{a:.2f} ms vs {k:.2f} ms", a <= k)
+    add("a fresh process's first plan < 2 s", f"{costs['first_plan_s']:.2f} s", costs["first_plan_s"] < 2.0)
+    return "\n".join(lines)
+
+
+def _fast_section(costs_md: str, targets_md: str) -> str:
+    return f"""## The fast model: its costs, and the speed targets
+
+The fast conservative model (`armswarm.fast`, README): numba kernels compiled once per machine into
+numba's cache; a fresh process loads them. Paper scenes: `plan(planar5, (22, 22), paper_scene(k), seed=s)` with
+every default (goal configuration, proven path, timing) against the same with `path=False`, seed by seed.
+
+{costs_md}
+
+Issue #21's targets against this run (MotionBenchMaker rows from the section below, IK rows from the clutter
+IK section):
+
+{targets_md}
+
+"""
 
 
 def _mbm_section(mbm_md: str, plot: bool, per_scenario: int) -> str:
@@ -138,7 +194,8 @@ def _mbm_section(mbm_md: str, plot: bool, per_scenario: int) -> str:
 (`table_pick`, `box`, `bookshelf_small`, `cage`; problems 1-{per_scenario} of each; the robowflex Panda bundled as
 `load_robot("mbm-panda")`), joint-space goals from the requests. `armswarm` is `plan(robot, JointGoal(goal),
 scene, start=start)` with every default (path, proof and timing included); `armswarm-pose` the same with the
-goal configuration's hand pose as the goal (armswarm's IK chooses the goal configuration); `armswarm-ompl` with
+goal configuration's tip pose (the grasp target between the open fingers) as the goal (armswarm's IK chooses the
+goal configuration); `armswarm-ompl` with
 `path_planner="ompl:RRTConnect"`; `roboplan` its RRT-Connect and shortcutting on its own Pinocchio + coal
 scene; `vamp` VAMP's RRT-Connect and simplification on its sphere model (its environment built as its own MBM
 loader does). Every time is the whole Python call, the system's environment built from the parsed YAML
@@ -320,8 +377,10 @@ def main(argv=None) -> None:
                                 cache_dir=str(Path(args.out) / "targets"), progress=False)
         path_clutter.write_csv(rows, Path(args.out) / f"paths_clutter_{goals}.csv")
         clutter_path_runs[title] = rows
+    print("fast model: compile, first plan, paper scenes with path ...", flush=True)
+    fast_costs, fast_paper = fast_bench.compile_and_first_plan(), fast_bench.paper_paths()
     print(f"MotionBenchMaker ({args.mbm_per_scenario} problems per scenario) ...", flush=True)
-    mbm_md, mbm_plot = run_mbm(args.out, args.mbm_per_scenario, args.mbm_problems)
+    mbm_md, mbm_plot, mbm_rows = run_mbm(args.out, args.mbm_per_scenario, args.mbm_problems)
     print("IK in clutter ...", flush=True)
     systems = ik.available_systems([*ik.SYSTEMS, "armswarm-swarm"])
     ik_runs: dict[str, list[dict]] = {}
@@ -339,9 +398,12 @@ def main(argv=None) -> None:
     failure_rows = [ik.failure_speed(name) for name in ("panda", "kinova")]
     print("scaling ...", flush=True)
     scale_rows = scale_bench.run()
+    panda_position = next(iter(ik_runs.values()))
+    fast_section = _fast_section(fast_bench.markdown(fast_costs, fast_paper),
+                                 targets_table(mbm_rows, fast_costs, fast_paper, panda_position))
     write(Path(args.doc), core_rows, optim_rows, paper_rows, speed_rows, cold_ms, budget, path_rows, ik_runs,
           start_rows, pose_rows, failure_rows, scale_rows, clutter_path_runs,
-          _mbm_section(mbm_md, mbm_plot, args.mbm_per_scenario))
+          fast_section + _mbm_section(mbm_md, mbm_plot, args.mbm_per_scenario))
     docs = Path(args.doc).resolve().parent / "docs"
     docs.mkdir(exist_ok=True)
     for name in ("paper_convergence.png", "paper_speed.png", "ik_panda_position_summary.png"):  # BENCHMARKS.md's
