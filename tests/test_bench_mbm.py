@@ -186,7 +186,7 @@ def test_bench_mbm_without_problems_is_exit_2(tmp_path, capsys):
 def test_make_bench_says_why_when_the_problems_are_missing(tmp_path):
     from armswarm.bench import run_all
 
-    md, plot = run_all.run_mbm(str(tmp_path), 1, str(tmp_path / "none"))
-    assert md.startswith("Not run on this machine: MotionBenchMaker problems not found") and not plot
+    md, plot, rows = run_all.run_mbm(str(tmp_path), 1, str(tmp_path / "none"))
+    assert md.startswith("Not run on this machine: MotionBenchMaker problems not found") and not plot and rows == []
     section = run_all._mbm_section(md, plot, 10)
     assert section.startswith("## Paths on MotionBenchMaker") and "problems 1-10 of each" in section

@@ -531,8 +531,8 @@ def fixed_clearance(arm: tuple, obs: tuple, fixed: np.ndarray, cap: float) -> fl
         for o in range(len(O)):
             d = point_distance(cx, cy, cz, O, o, PN, PNI) - rg
             if d < best:
-                best = _body_obstacle(T, G, warm, last, W, stamp, 0, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI, g, o, d,
-                                      best, _INF)
+                best = _body_obstacle(T, G, warm, last, W, stamp, 0, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI,
+                                      g, o, d, best, _INF)
     return best - _SLACK
 
 
