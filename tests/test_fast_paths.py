@@ -101,3 +101,24 @@ def test_blend_timing_passes_a_corner_it_cannot_prove_at_rest(planar5, monkeypat
     monkeypatch.setattr(type(world.fast), "prove_arcs", lambda self, arcs: (np.zeros(len(arcs), dtype=bool), 0))
     timed = timed_and_proven(motion, path, *limits, "auto", fast_only=True)
     assert timed.timing == "stop" or set(timed.stops) == {1, 2}
+
+
+def test_the_compiled_rotation_error_is_pinocchios_log_also_near_pi(rng):
+    """rotation_error(R0, R) = log3(R0 R^T) (the pose residual of the compiled IK and the retreat chains),
+    including rotations within 1e-7 of pi, where the skew part vanishes and the axis comes from the
+    symmetric part."""
+    import pinocchio as pin
+
+    from armswarm.fast.tip import rotation_error
+
+    for _ in range(300):
+        R0, R = pin.exp3(rng.normal(size=3) * 2), pin.exp3(rng.normal(size=3) * 2)
+        reference = pin.log3(R0 @ R.T)
+        if np.linalg.norm(reference) < np.pi - 0.2:
+            np.testing.assert_allclose(rotation_error(R0, R), reference, atol=1e-12)
+    for angle in (np.pi - 0.1, np.pi - 1e-3, np.pi - 1e-5, np.pi - 1e-7):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        R0 = pin.exp3(rng.normal(size=3))
+        R = pin.exp3(-axis * angle) @ R0  # R0 R^T = exp(axis * angle)
+        np.testing.assert_allclose(rotation_error(R0, R), axis * angle, atol=1e-9)

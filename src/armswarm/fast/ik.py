@@ -18,39 +18,10 @@ import numpy as np
 from numba import njit
 
 from .kernels import clearances_at, context, fk
-from .tip import dls_step, tip_jacobian, tip_pose
+from .tip import dls_step, rotation_error, tip_jacobian, tip_pose
 
 # status of each seed after solve_batch
 RUNNING, ARRIVED_FREE, ARRIVED, STUCK = 0, 1, 2, 3
-
-
-@njit(cache=True)
-def _log_rotation(Rg: np.ndarray, R: np.ndarray) -> tuple:
-    """log(Rg R^T) (world frame: the rotation that takes R to Rg), exact near pi as well."""
-    e = np.empty((3, 3))
-    for r in range(3):
-        for c in range(3):
-            e[r, c] = Rg[r, 0] * R[c, 0] + Rg[r, 1] * R[c, 1] + Rg[r, 2] * R[c, 2]
-    vx, vy, vz = 0.5 * (e[2, 1] - e[1, 2]), 0.5 * (e[0, 2] - e[2, 0]), 0.5 * (e[1, 0] - e[0, 1])
-    s = math.sqrt(vx * vx + vy * vy + vz * vz)
-    c = min(max(0.5 * (e[0, 0] + e[1, 1] + e[2, 2] - 1.0), -1.0), 1.0)
-    angle = math.atan2(s, c)
-    if c > -0.99:
-        k = angle / s if s > 1e-12 else 1.0 + angle * angle / 6.0
-        return vx * k, vy * k, vz * k
-    # near pi the skew part vanishes: the axis is the largest column of (E + I) / 2 = a a^T
-    best, col = -1.0, 0
-    for k in range(3):
-        if e[k, k] > best:
-            best, col = e[k, k], k
-    ax = 0.5 * (e[0, col] + e[col, 0]) + (0.5 if col == 0 else 0.0)
-    ay = 0.5 * (e[1, col] + e[col, 1]) + (0.5 if col == 1 else 0.0)
-    az = 0.5 * (e[2, col] + e[col, 2]) + (0.5 if col == 2 else 0.0)
-    n = math.sqrt(ax * ax + ay * ay + az * az)
-    ax, ay, az = ax / n, ay / n, az / n
-    if ax * vx + ay * vy + az * vz < 0.0:  # the skew part's sign picks the axis' direction
-        ax, ay, az = -ax, -ay, -az
-    return ax * angle, ay * angle, az * angle
 
 
 @njit(cache=True)
@@ -66,7 +37,7 @@ def _measure(q: np.ndarray, J: np.ndarray, tip: np.ndarray, T: np.ndarray, goal_
         res[r] = goal_p[r] - p[r]
         jac[r] = full[r]
     if rows == 6:
-        wx, wy, wz = _log_rotation(goal_R, R)
+        wx, wy, wz = rotation_error(goal_R, R)
         res[3], res[4], res[5] = weight * wx, weight * wy, weight * wz
         for r in range(3, 6):
             jac[r] = weight * full[r]

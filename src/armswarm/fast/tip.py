@@ -66,20 +66,32 @@ def tip_jacobian(T: np.ndarray, J: np.ndarray, tip: np.ndarray, p: np.ndarray, o
 
 @njit(cache=True)
 def rotation_error(R0: np.ndarray, R: np.ndarray) -> tuple:
-    """The rotation vector (axis x angle, world frame) that turns R into R0: log(R0 R^T)."""
-    # E = R0 R^T
+    """log(R0 R^T), the rotation vector (world frame) that takes R to R0, exact near pi as well."""
     e = np.empty((3, 3))
     for r in range(3):
         for c in range(3):
             e[r, c] = R0[r, 0] * R[c, 0] + R0[r, 1] * R[c, 1] + R0[r, 2] * R[c, 2]
     vx, vy, vz = 0.5 * (e[2, 1] - e[1, 2]), 0.5 * (e[0, 2] - e[2, 0]), 0.5 * (e[1, 0] - e[0, 1])
     s = math.sqrt(vx * vx + vy * vy + vz * vz)
-    c = 0.5 * (e[0, 0] + e[1, 1] + e[2, 2] - 1.0)
+    c = min(max(0.5 * (e[0, 0] + e[1, 1] + e[2, 2] - 1.0), -1.0), 1.0)
     angle = math.atan2(s, c)
-    if s < 1e-12:
-        return 0.0, 0.0, 0.0
-    k = angle / s
-    return vx * k, vy * k, vz * k
+    if c > -0.99:
+        k = angle / s if s > 1e-12 else 1.0 + angle * angle / 6.0
+        return vx * k, vy * k, vz * k
+    # near pi the skew part vanishes: the axis a from the symmetric part, (E + E^T) / 2 - cos I =
+    # (1 - cos) a a^T, whose column of largest diagonal is the best conditioned
+    best, col = -1.0, 0
+    for k in range(3):
+        if e[k, k] - c > best:
+            best, col = e[k, k] - c, k
+    ax = 0.5 * (e[0, col] + e[col, 0]) - (c if col == 0 else 0.0)
+    ay = 0.5 * (e[1, col] + e[col, 1]) - (c if col == 1 else 0.0)
+    az = 0.5 * (e[2, col] + e[col, 2]) - (c if col == 2 else 0.0)
+    n = math.sqrt(ax * ax + ay * ay + az * az)
+    ax, ay, az = ax / n, ay / n, az / n
+    if ax * vx + ay * vy + az * vz < 0.0:  # the skew part's sign picks the axis' direction
+        ax, ay, az = -ax, -ay, -az
+    return ax * angle, ay * angle, az * angle
 
 
 @njit(cache=True)
