@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/armswarm plan --robot planar5 --scene paper-2 --goal 22 22 --method pso-c --seed 0 --html out/demo.html
+	$(BIN)/armswarm plan --robot planar5 --scene paper-2 --goal 22 22 --method pso-c --swarm-tol tol --seed 0 --html out/demo.html
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -24,7 +24,8 @@ def write_pages(out: Path, method: str = "pso-c", seed: int = 0) -> list[Path]:
     robot = aw.load_robot("planar5")
     pages = []
     for n in (0, 1, 2):
-        plan = aw.plan(robot, PAPER_GOAL, aw.paper_scene(n), method=method, seed=seed)
+        # the paper's setting: the named method's swarm alone meets the tolerance, then the polish
+        plan = aw.plan(robot, PAPER_GOAL, aw.paper_scene(n), method=method, swarm_tol="tol", seed=seed)
         page = save_plan_html(plan, out / f"paper-scene-{n}.html")
         print(f"{page}  ({page.stat().st_size / 1e6:.2f} MB)  {plan.status}, error {plan.error:.2e}, "
               f"{plan.iterations} iterations")

@@ -230,3 +230,56 @@ def test_a_pose_goal_whose_orientation_changed_is_refused(tmp_path):
     result = run_batch(_planar5(), [BatchGoal("a", (30.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))], out, resume=True,
                        max_iter=20)
     assert (result.done_before, result.ran) == (1, 0)
+
+
+def test_a_crlf_output_resumes_and_keeps_its_line_endings(tmp_path, capsys):
+    """#24: a file a Windows tool saved with CRLF was refused as "another robot?" with a raw CR in the message."""
+    goals = tmp_path / "g.csv"
+    goals.write_text("x,y\n22,22\n20,10\n")
+    out = tmp_path / "o.csv"
+    assert run(goals, out) == 0
+    out.write_bytes(out.read_bytes().replace(b"\n", b"\r\n"))
+    goals.write_text("x,y\n22,22\n20,10\n30,0\n")
+    capsys.readouterr()
+    assert run(goals, out, "--resume") in (0, 1)
+    assert "(2 already in the file); 1 goal attempted" in capsys.readouterr().out
+    data = out.read_bytes()
+    assert data.count(b"\r\n") == data.count(b"\n") == 4  # header and three rows, every line CRLF
+    assert [i for i, _, _ in ids_and_positions(out)] == ["0", "1", "2"]
+
+
+def test_a_header_with_control_characters_is_named_escaped(tmp_path, capsys):
+    goals = tmp_path / "g.csv"
+    goals.write_text("x,y\n22,22\n")
+    out = tmp_path / "o.csv"
+    out.write_bytes(b"experiment,\x1bscore\r\nrun1,0.91\r\n")
+    assert run(goals, out, "--resume") == 2
+    err = capsys.readouterr().err
+    assert "its header is experiment,\\x1bscore;" in err and "\r" not in err and "\x1b" not in err
+
+
+def test_a_row_holding_a_nul_byte_is_refused_not_kept_as_another_goal(solved, capsys):
+    """#24: a damaged id ("0" + NUL) was kept as a foreign row and its goal solved again (41 rows for 40)."""
+    goals, out = solved
+    damaged = out.read_bytes().replace(b"\n0,", b"\n0\x00,", 1)
+    out.write_bytes(damaged)
+    capsys.readouterr()
+    assert run(goals, out, "--resume") == 2
+    err = capsys.readouterr().err
+    assert "line 2 holds a NUL byte" in err and len(err.strip().splitlines()) == 1
+    assert out.read_bytes() == damaged  # left as it is
+
+
+@pytest.mark.parametrize("cell", ["a\x00b", "a\tb", "a\x7fb"])
+def test_goal_ids_with_control_characters_are_refused(tmp_path, cell):
+    path = tmp_path / "g.csv"
+    path.write_text(f"id,x,y\n{cell},22,22\n")
+    with pytest.raises(InvalidInputError, match="line 2: the id .* without control characters"):
+        batch.read_goals(path)
+    path = tmp_path / "g.json"
+    path.write_text(json.dumps([{"id": cell, "position": [22, 22]}]))
+    with pytest.raises(InvalidInputError, match="goal 0: the id"):
+        batch.read_goals(path)
+    with pytest.raises(InvalidInputError, match="without control characters"):
+        run_batch(_planar5(), [BatchGoal(cell, (22.0, 22.0, 0.0))], tmp_path / "o.csv")
+    assert not (tmp_path / "o.csv").exists()

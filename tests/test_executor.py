@@ -255,6 +255,43 @@ def test_a_scheduler_that_accepts_and_never_answers_times_out():
             conn.close()
 
 
+def test_a_refused_connection_is_reported_as_refused():
+    """#24: a closed port was reported as "accepted the connection but did not answer"."""
+    pytest.importorskip("distributed")
+    closed = socket.socket()
+    closed.bind(("127.0.0.1", 0))
+    port = closed.getsockname()[1]
+    closed.close()  # nothing listens there now
+    with pytest.raises(SchedulerUnreachableError, match="the connection was refused") as info:
+        Executor(scheduler=f"tcp://127.0.0.1:{port}", connect_timeout_s=1.0).start()
+    assert "accepted the connection" not in str(info.value)
+
+
+def test_a_server_that_is_no_scheduler_is_named_without_a_crash():
+    """An HTTP server on the port (the dashboard's, say): its reply read as a frame length was a MemoryError."""
+    pytest.importorskip("distributed")
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+
+    def answer_http():
+        while True:
+            try:
+                conn = server.accept()[0]
+            except OSError:
+                return
+            conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 4)
+
+    threading.Thread(target=answer_http, daemon=True).start()
+    try:
+        with pytest.raises(SchedulerUnreachableError, match="cannot reach the Dask scheduler"):
+            Executor(scheduler=f"tcp://127.0.0.1:{server.getsockname()[1]}", connect_timeout_s=1.0).start()
+    finally:
+        server.close()
+
+
 def test_a_scheduler_address_that_is_no_url_fails_without_a_traceback(tmp_path):
     pytest.importorskip("distributed")
     import subprocess

@@ -95,7 +95,8 @@ def test_an_unreachable_goal_inside_a_sealed_box_stops_at_the_time_budget(panda_
     assert aw.Scene(walls).obstacles_containing(c) == []  # not inside an obstacle: no up-front verdict
     budget = 0.3
     started = time.perf_counter()
-    p = aw.plan(panda_lite, c, walls, seed=0, path=False, time_budget_s=budget)
+    # max_iter far beyond what 0.3 s allows: only the budget can stop this search
+    p = aw.plan(panda_lite, c, walls, seed=0, path=False, time_budget_s=budget, max_iter=100_000)
     elapsed = time.perf_counter() - started
     assert not p.success and p.status == "time_budget"
     assert "time budget of 0.3 s" in p.message and "closest" in p.message

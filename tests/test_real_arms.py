@@ -52,7 +52,7 @@ def test_a_plan_among_boxes_succeeds_and_is_verified_on_the_exact_meshes(arm, rn
     assert np.linalg.norm(arm.fk(p.q) - goal) <= 1e-3
     assert not arm.in_collision(p.q, scene)  # exact meshes, not the hulls the search used
     # hull clearance is a lower bound, to GJK's precision (coal's default tolerance 1e-6: a micrometre)
-    assert arm.clearance(p.q, scene) >= p.clearance - 1e-6
+    assert arm.clearance(p.q, scene) >= min(p.clearance, p.fixed_clearance) - 1e-6
     assert p.path is not None and np.array_equal(p.path[-1], p.q)
 
 

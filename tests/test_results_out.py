@@ -78,6 +78,9 @@ def test_solve_many_gives_arrays_that_reach_the_goals_and_match_the_batch_csv(pl
         rows = {r["id"]: r for r in csv.DictReader(fh)}
     for i in range(6):
         assert [float(rows[str(i)][f"q{j}"]) for j in range(5)] == many.q[i].tolist()
+        # equal, not close: both are the rounded clearance (one ulp apart in threaded plan() calls, #24)
+        assert float(rows[str(i)]["clearance"]) == many.clearance[i]
+        assert float(rows[str(i)]["error"]) == many.error[i] and rows[str(i)]["success"] == str(many.success[i])
 
 
 def test_solve_many_is_the_same_on_every_executor_and_takes_pose_arrays(panda_lite):

@@ -177,6 +177,29 @@ def test_scene_file_errors_name_the_problem(tmp_path):
         aw.Scene.from_file(wrong)
 
 
+@pytest.mark.parametrize("suffix, text, words", [
+    (".toml", "", "is empty"), (".json", "", "is empty"), (".toml", "  \n\n", "is empty"), (".json", " \n", "is empty"),
+    (".json", "{}", "has no 'obstacles' list"), (".toml", "# nothing\n", "has no 'obstacles' list"),
+    (".toml", 'name = "x"\n', "has no 'obstacles' list"), (".json", '{"name": "x"}', "has no 'obstacles' list"),
+])
+def test_a_scene_file_without_an_obstacles_list_is_refused_in_both_formats(tmp_path, suffix, text, words):
+    """#24: one rule for TOML and JSON (an empty file was free space in TOML and a parse error in JSON)."""
+    path = tmp_path / f"s{suffix}"
+    path.write_text(text)
+    with pytest.raises(aw.SceneError, match=words) as info:
+        aw.Scene.from_file(path)
+    assert "obstacles = []" in str(info.value)
+
+
+@pytest.mark.parametrize("suffix", [".toml", ".json"])
+def test_a_scene_without_obstacles_says_so_and_round_trips(tmp_path, suffix):
+    path = tmp_path / f"free{suffix}"
+    path.write_text('obstacles = []\n' if suffix == ".toml" else '{"obstacles": []}')
+    assert aw.Scene.from_file(path) == aw.Scene()
+    back = aw.Scene.from_file(aw.Scene(name="free").to_file(tmp_path / f"back{suffix}"))
+    assert back == aw.Scene() and back.name == "free"
+
+
 def test_scenes_are_hashable_values_so_collision_worlds_are_reused(planar5):
     assert aw.paper_scene(2) == aw.paper_scene(2) and hash(aw.paper_scene(2)) == hash(aw.paper_scene(2))
     w1 = planar5.collision_world(aw.paper_scene(2))

@@ -1,7 +1,15 @@
 """armswarm: collision-free goal reaching and trajectory planning for redundant arms with DE and PSO."""
 
 from .batch import ManySolutions, solve_many
-from .errors import ArmswarmError, InvalidInputError, RobotModelError, SceneError, UnknownChoiceError
+from .errors import (
+    ArmswarmError,
+    ArmswarmWarning,
+    InvalidInputError,
+    OptionIgnoredWarning,
+    RobotModelError,
+    SceneError,
+    UnknownChoiceError,
+)
 from .goal import JointGoal
 from .library import bundled_robots, load_robot, robot_catalogue, robot_names, robot_path
 from .optim import OptimizeResult, minimize
@@ -17,6 +25,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ArmswarmError", "InvalidInputError", "RobotModelError", "SceneError", "UnknownChoiceError",
+    "ArmswarmWarning", "OptionIgnoredWarning",
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
     "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "JointGoal", "PlanSettings",
     "Problem", "build_problem",

@@ -25,8 +25,12 @@ distance to obstacles and itself (``inf`` with no obstacle), rounded to 1e-5 of 
 the plan's seed. With ``path=True`` (``--path``) ``success`` also requires a certified collision-free
 path from the start configuration, and ``path_waypoints`` / ``duration_s`` describe it; the default
 is no path (``path=False``: goal configurations only, several times faster), and those columns are
-empty. Floats are written with Python's ``repr``, so they read back
-exactly. :func:`solve_many` solves the same goals into arrays, without a file.
+empty. Each goal's search has ``plan()``'s time budget (``time_budget_s``, default 1 s); a goal that
+needs longer fails with ``time_budget``, and with the budget ``None`` (``--time-budget none``) every
+row depends only on the seed, never on the machine's speed. ``start`` (``--start``) is the start
+configuration of every goal (the path's start, and where the local solves begin). Floats are
+written with Python's ``repr``, so they read back exactly. :func:`solve_many` solves the same goals
+into arrays, without a file.
 
 A goals file ending in ``.json`` is a list of goals instead: ``{"position": [x, y, z]}``, optionally with
 ``"quat": [w, x, y, z]`` or ``"rpy": [roll, pitch, yaw]``, or ``{"pose": [[...], [...], [...], [0, 0, 0, 1]]}``
@@ -45,6 +49,10 @@ and its id, so solving it again would give the same row). A file that fails a ch
 it is. The output is locked (``fcntl.flock``) while a batch writes it: a second batch on the same
 file is refused at once. If the disk refuses a row (full, say), the run stops with
 :class:`~armswarm.errors.OutputError`; the rows written stay and ``resume`` finishes the run.
+
+Streams: ``out="-"`` (or a path to the standard output, ``/dev/stdout``) writes the CSV to
+``sys.stdout``; a device or named pipe (``/dev/null``, ``mkfifo``) is written as it is. Both get the
+header and the rows in order and nothing beside them (no run record, no lock); ``resume`` is refused.
 """
 
 from __future__ import annotations
@@ -55,7 +63,10 @@ import io
 import json
 import math
 import os
+import sys
 import time
+import unicodedata
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,10 +80,11 @@ except ImportError:  # pragma: no cover - Windows: no output lock
     fcntl = None
 
 from . import checks
-from .errors import InvalidInputError, OutputError, OutputExistsError
+from .errors import InvalidInputError, OptionIgnoredWarning, OutputError, OutputExistsError
 from .executor import Executor, Shared, task_seed
 from .goal import Goal, matrix_quaternion, pose_matrix, quaternion_matrix, rpy_matrix
 from .planner import plan
+from .problem import parse_start
 from .robot import Robot, as_robot
 from .scene import ObstacleLike, Scene, as_scene
 from .settings import PlanSettings
@@ -137,7 +149,9 @@ def _row_orientation(row: list[str], col: dict[str, int], names: tuple[str, ...]
 
 
 def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
-    """The goals of a goals CSV (see the module docstring), in file order.
+    """The goals of a goals CSV (see the module docstring), in file order. ``"-"`` reads the standard
+    input, and a pipe (``/dev/stdin``, bash's ``<(...)``) is read as a file; a pipe that starts with ``[``
+    is a goals JSON list.
 
     Raises:
         GoalsFileNotFoundError: no such file.
@@ -145,12 +159,19 @@ def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
             repeated id, an incomplete or non-unit orientation, or no goal at all.
     """
     path = Path(path)
-    if not path.is_file():
+    if str(path) == "-":  # the standard input
+        stdin = getattr(sys.stdin, "buffer", None)
+        data = stdin.read() if stdin is not None else sys.stdin.read().encode("utf-8")
+    elif path.is_file():
+        data = path.read_bytes()
+    elif path.exists() and not path.is_dir():  # a pipe: /dev/stdin, bash's <(...), a named pipe
+        data = path.read_bytes()
+    else:
         raise GoalsFileNotFoundError(f"goals file not found: {path}")
-    if path.suffix.lower() == ".json":
-        return _read_json_goals(path)
+    if path.suffix.lower() == ".json" or (not path.is_file() and data.lstrip()[:1] == b"["):
+        return _read_json_goals(path, data)
     try:
-        text = path.read_bytes().decode("utf-8-sig")
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise InvalidInputError(f"{path} is not valid UTF-8 text (byte {exc.start})") from None
     try:
@@ -176,8 +197,7 @@ def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
         xyz = tuple(checks.number_text(row[col[c]], f"{path} line {line}: {c} =") if c in col else 0.0
                     for c in ("x", "y", "z"))
         goal_id = row[col["id"]].strip() if "id" in col else str(len(goals))
-        if not goal_id or "\n" in goal_id or "\r" in goal_id:
-            raise InvalidInputError(f"{path} line {line}: the id must be a non-empty single-line string")
+        _check_goal_id(goal_id, f"{path} line {line}:")
         if goal_id in seen:
             raise InvalidInputError(f"{path} line {line}: id {goal_id!r} already used on line {seen[goal_id]}; "
                                     "ids must be unique")
@@ -189,15 +209,23 @@ def read_goals(path: str | os.PathLike) -> list[BatchGoal]:
     return goals
 
 
+def _check_goal_id(goal_id: Any, where: str) -> None:
+    """A goal id is a non-empty string of printable characters: no line break, tab, NUL or other control
+    character (a row is one line, and a NUL in a row means a damaged file: see :func:`completed_goals`)."""
+    if not isinstance(goal_id, str) or not goal_id or any(unicodedata.category(c) == "Cc" for c in goal_id):
+        raise InvalidInputError(f"{where} the id {checks.short_repr(goal_id)} must be a non-empty single-line string "
+                                "without control characters (line breaks, tabs, NUL)")
+
+
 _JSON_GOAL_KEYS = ("id", "position", "quat", "rpy", "pose")
 
 
-def _read_json_goals(path: Path) -> list[BatchGoal]:
-    """A goals JSON file: a list of objects, each ``{"position": [x, y, z]}`` (or [x, y]), optionally with
-    ``"quat": [w, x, y, z]`` or ``"rpy": [roll, pitch, yaw]``, or ``{"pose": 4x4 nested lists}``; and an
-    optional ``"id"`` (default: the index)."""
+def _read_json_goals(path: Path, data: bytes) -> list[BatchGoal]:
+    """A goals JSON file (``data``, read from ``path``): a list of objects, each ``{"position": [x, y, z]}`` (or
+    [x, y]), optionally with ``"quat": [w, x, y, z]`` or ``"rpy": [roll, pitch, yaw]``, or ``{"pose": 4x4 nested
+    lists}``; and an optional ``"id"`` (default: the index)."""
     try:
-        items = json.loads(path.read_bytes().decode("utf-8-sig"))
+        items = json.loads(data.decode("utf-8-sig"))
     except UnicodeDecodeError as exc:
         raise InvalidInputError(f"{path} is not valid UTF-8 text (byte {exc.start})") from None
     except json.JSONDecodeError as exc:
@@ -215,7 +243,11 @@ def _read_json_goals(path: Path) -> list[BatchGoal]:
         unknown = sorted(set(item) - set(_JSON_GOAL_KEYS))
         if unknown:
             raise InvalidInputError(f"{where} unknown keys {unknown}; allowed: {', '.join(_JSON_GOAL_KEYS)}")
-        goal_id = str(item.get("id", i))
+        raw_id = item.get("id", i)
+        if isinstance(raw_id, bool) or not isinstance(raw_id, (str, int)):
+            raise InvalidInputError(f"{where} an id is a string or a whole number, got {checks.short_repr(raw_id)}")
+        goal_id = str(raw_id)
+        _check_goal_id(goal_id, where)
         if goal_id in seen:
             raise InvalidInputError(f"{where} id {goal_id!r} already used; ids must be unique")
         seen.add(goal_id)
@@ -272,6 +304,7 @@ class BatchProblem:
     robot: Robot
     scene: Scene
     settings: PlanSettings
+    start: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -330,7 +363,9 @@ def round_clearance(value: float, reach: float) -> float:
 def solve_goal(task: BatchTask) -> Solution:
     """Solve one goal (module-level, so worker processes can import it)."""
     p = task.problem.value
-    row = plan(p.robot, task.goal.goal, p.scene, seed=task.seed, settings=p.settings).row()
+    with warnings.catch_warnings():  # the run warned once already (_warn_ignored), not once per goal
+        warnings.simplefilter("ignore", OptionIgnoredWarning)
+        row = plan(p.robot, task.goal.goal, p.scene, start=p.start, seed=task.seed, settings=p.settings).row()
     row["clearance"] = round_clearance(row["clearance"], p.robot.reach)
     return Solution(task.goal, row)
 
@@ -349,11 +384,13 @@ def _sha256(text: str) -> str:
     return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()
 
 
-def run_record(robot: Robot, scene: Scene, settings: PlanSettings, seed: int) -> dict[str, Any]:
+def run_record(robot: Robot, scene: Scene, settings: PlanSettings, seed: int,
+               start: np.ndarray | None = None) -> dict[str, Any]:
     """What every row of a batch depends on besides its goal, as plain JSON values (as read back).
 
     The robot (name, tip, joints, a digest of its URDF and of its self-collision pairs), the scene (name
-    and a digest of its obstacles), the batch seed and every plan setting.
+    and a digest of its obstacles), the batch seed, the start configuration (only when one was given)
+    and every plan setting.
     """
     obstacles = json.dumps([ob.to_dict() for ob in scene.obstacles], sort_keys=True, default=str)
     record = {
@@ -364,6 +401,8 @@ def run_record(robot: Robot, scene: Scene, settings: PlanSettings, seed: int) ->
         "seed": seed,
         "settings": settings.to_dict(),
     }
+    if start is not None:  # only when given: the records of batches run before --start existed still match
+        record["start"] = [float(v) for v in start]
     return json.loads(json.dumps(record, default=str))
 
 
@@ -388,6 +427,9 @@ def record_differences(stored: Any, now: dict[str, Any]) -> list[str]:
             out.append(f"{part}: {detail}")
     if stored.get("seed") != now["seed"]:
         out.append(f"seed: {stored.get('seed')!r} in the file, {now['seed']!r} now")
+    if stored.get("start") != now.get("start"):
+        out.append(f"start: {stored.get('start', 'the default')!r} in the file, {now.get('start', 'the default')!r} "
+                   "now")
     old_settings = stored.get("settings") if isinstance(stored.get("settings"), dict) else {}
     for name, value in now["settings"].items():
         old = old_settings.get(name, "(not set)")
@@ -403,6 +445,8 @@ class _Output:
     and refuses (touching nothing) a file this batch did not write or whose rows answer another
     problem; only then :meth:`prepare` repairs a cut last line, or starts the file.
     """
+
+    newline = b"\n"
 
     def __init__(self, out: Path):
         self.path = out
@@ -443,6 +487,47 @@ class _Output:
                               "it") from None
 
 
+def _stream_name(out: Path, kind: str) -> str:
+    if str(out) == checks.STDOUT:
+        return "the standard output (-)"
+    return f"{out} ({'the standard output' if kind == 'stdout' else 'a device or pipe, not a file'})"
+
+
+class _StreamOutput:
+    """The solutions CSV on the standard output (``-``, ``/dev/stdout``) or another stream (``/dev/null``,
+    a named pipe): the header and the rows in order, nothing read back, nothing written beside it (no
+    run record, no lock), never resumed (:func:`armswarm.checks.stream_kind`)."""
+
+    newline = b"\n"
+
+    def __init__(self, out: Path, kind: str):
+        self.path = out
+        self.kind = kind
+        self.fd: int | None = None
+        if kind != "stdout":
+            try:
+                self.fd = os.open(out, os.O_WRONLY | os.O_NOCTTY)
+            except OSError as exc:
+                raise InvalidInputError(f"cannot write the output {out}: {exc.strerror or exc}") from None
+
+    def close(self, *, failed: bool = False) -> None:
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+    def write(self, data: bytes) -> None:
+        """Append ``data``; OutputError when the stream refuses it (BrokenPipeError when its reader left)."""
+        try:
+            if self.fd is None:
+                checks.write_stdout(data)
+            else:
+                _write_all(self.fd, data)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise OutputError(f"cannot write to {_stream_name(self.path, self.kind)}: {exc.strerror or exc}") from None
+
+
 def _write_all(fd: int, data: bytes) -> None:
     """``os.write`` until all of ``data`` is written (the one place a batch writes its rows)."""
     view = memoryview(data)
@@ -450,10 +535,21 @@ def _write_all(fd: int, data: bytes) -> None:
         view = view[os.write(fd, view):]
 
 
-def _csv_line(cells: Sequence[Any]) -> bytes:
+def _csv_line(cells: Sequence[Any], newline: bytes = b"\n") -> bytes:
     buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerow(["" if v is None else v for v in cells])
+    csv.writer(buf, lineterminator=newline.decode()).writerow(["" if v is None else v for v in cells])
     return buf.getvalue().encode("utf-8", "surrogatepass")
+
+
+def _newline(data: bytes, columns: Sequence[str]) -> bytes:
+    """The line ending of a solutions CSV: ``\\r\\n`` when its header ends so (a Windows tool saved it;
+    resume appends alike), else ``\\n``."""
+    return b"\r\n" if data.startswith(",".join(columns).encode() + b"\r") else b"\n"
+
+
+def _printable(text: str) -> str:
+    """``text`` with its control characters escaped (``\\r``, ``\\x00``), for a one-line message."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _not_ours(path: Path, why: str) -> InvalidInputError:
@@ -479,7 +575,7 @@ def completed_goals(path: str | os.PathLike, columns: Sequence[str],
 def _completed(path: Path, data: bytes, columns: Sequence[str],
                goals: Sequence[BatchGoal] | None) -> tuple[dict[str, bool], int]:
     """:func:`completed_goals` of ``data`` (the file's bytes), and the length of its complete lines."""
-    header = ",".join(columns).encode() + b"\n"
+    header = ",".join(columns).encode() + _newline(data, columns)  # CRLF too: a file saved by a Windows tool
     keep = data.rfind(b"\n") + 1  # end of the last complete line
     if keep == 0:  # nothing complete: empty, or a header cut mid-write
         if not header.startswith(data):
@@ -487,9 +583,14 @@ def _completed(path: Path, data: bytes, columns: Sequence[str],
                                   f"{header.decode().strip()})")
         return {}, 0
     if not data.startswith(header):
-        first = data[:data.find(b"\n")].decode("utf-8", "replace")
+        first = _printable(data[:data.find(b"\n")].decode("utf-8", "replace").removesuffix("\r"))
         raise _not_ours(path, f"does not have the columns this batch writes (its header is {first[:200]}; "
                               f"expected {','.join(columns)}): was it written for another robot, or by another tool?")
+    nul = data.find(b"\0", 0, keep)
+    if nul >= 0:  # never written by a batch (ids cannot hold one): zeros a crash left, or an edit
+        line = data.count(b"\n", 0, nul) + 1
+        raise InvalidInputError(f"{path} line {line} holds a NUL byte: the file is damaged "
+                                "(a crash can leave zeros in it); repair or remove that line to resume")
     try:
         text = data[:keep].decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -558,17 +659,28 @@ class BatchResult:
         """One readable line."""
         rate = f", {self.ran / self.elapsed_s:.1f} goals/s" if self.ran and self.elapsed_s > 0 else ""
         resumed = f" ({self.done_before} already in the file)" if self.done_before else ""
+        where = "the standard output" if str(self.out) == checks.STDOUT else self.out
         return (f"{self.solved} of {self.goals} goals solved, {self.failed} failed{resumed}; {self.ran} "
                 f"{'goal' if self.ran == 1 else 'goals'} attempted in this run on {self.backend} in "
-                f"{self.elapsed_s:.1f} s{rate}; written to {self.out}")
+                f"{self.elapsed_s:.1f} s{rate}; written to {where}")
 
 
 def batch_settings(settings: PlanSettings | None = None, **options: Any) -> PlanSettings:
-    """The settings of a batch: ``settings`` and ``options`` as for :func:`armswarm.plan`, but by
-    default no path and no wall-time bound (a goal's answer must not depend on the machine's speed:
-    resume, backends; the iteration budgets bound the search)."""
-    base = PlanSettings(path=False, time_budget_s=None) if settings is None else settings
+    """The settings of a batch: ``settings`` and ``options`` as for :func:`armswarm.plan` (the same
+    time budget, 1 s per goal by default: ``time_budget_s=None`` for rows that never depend on the
+    machine's speed), but by default no path."""
+    base = PlanSettings(path=False) if settings is None else settings
     return PlanSettings.from_options(base, **options)
+
+
+def _warn_ignored(settings: PlanSettings, goals: Sequence[BatchGoal]) -> None:
+    """Warn once for the whole run (its tasks do not) about the options without effect
+    (:meth:`PlanSettings.ignored_options`; ``rot_tol`` when no goal is a pose)."""
+    extra = []
+    if settings.rot_tol is not None and all(g.orientation is None for g in goals):
+        extra.append(("rot_tol", f"rot_tol={settings.rot_tol:g} has no effect: every goal is a position; it applies "
+                                 "to pose goals (qw, qx, qy, qz or roll, pitch, yaw columns)"))
+    settings.warn_ignored(stacklevel=3, extra=extra)
 
 
 def run_batch(
@@ -582,6 +694,7 @@ def run_batch(
     overwrite: bool = False,
     executor: Executor | None = None,
     settings: PlanSettings | None = None,
+    start: Any = None,
     **options: Any,
 ) -> BatchResult:
     """Solve every goal with ``plan()`` and stream one row per goal to ``out`` (module docstring).
@@ -589,17 +702,21 @@ def run_batch(
     Args:
         robot, scene: the arm and its obstacles.
         goals: from :func:`read_goals`, or ``BatchGoal(id, (x, y, z))`` built by hand; unique ids.
-        out: the solutions CSV.
+        out: the solutions CSV; ``"-"`` (or ``/dev/stdout``) streams it to the standard output, and a device
+            or named pipe (``/dev/null``) is written as it is: no record beside it, no lock, no ``resume``.
         seed: the batch seed (>= 0); goal ``id`` is solved with ``task_seed(seed, id)``.
         settings, **options: how each goal is planned, as for :func:`armswarm.plan` (``method``, ``tol``,
             ``penalty``, ``pop_size``, ``max_iter``, ...); ``path`` (plan and certify the path from the
-            start configuration, slower) defaults to False here, and ``time_budget_s`` to None (a
-            goal's row depends on the seed, never on the machine's speed; the iteration budgets bound
-            the search).
+            start configuration, slower) defaults to False here; ``time_budget_s`` is ``plan()``'s
+            (1 s per goal; None: the iteration budgets alone bound the search, and a goal's row
+            depends on the seed only, never on the machine's speed).
         resume: keep the rows already in ``out`` and solve only the missing goals.
         overwrite: replace an existing ``out``. Without ``resume`` or ``overwrite`` an existing,
             non-empty ``out`` is an error, so a finished batch is never lost by accident.
-        executor: where to run (default: this process); rows do not depend on it.
+        executor: where to run (default: this process); rows do not depend on it (unless a goal
+            runs out of its time budget; ``time_budget_s=None`` for none).
+        start: the start configuration of every goal, as for :func:`armswarm.plan` (values or a
+            named state); default zeros clipped to the limits. Kept in the run's record.
 
     Raises:
         InvalidInputError: bad arguments, an existing ``out`` (see ``overwrite``), an ``out`` that
@@ -620,12 +737,20 @@ def run_batch(
     ids = [g.id for g in goals]
     if len(set(ids)) != len(ids):
         raise InvalidInputError("goal ids must be unique")
-    problem = Shared(BatchProblem(robot, as_scene(scene), settings))
+    for g in goals:
+        _check_goal_id(g.id, f"goal {g.id!r}:")
+    q_start = None if start is None else parse_start(robot, start)
+    _warn_ignored(settings, goals)
+    problem = Shared(BatchProblem(robot, as_scene(scene), settings, q_start))
 
     out = Path(out)
     columns = solution_columns(robot.joint_names, pose=any(g.orientation is not None for g in goals))
-    record = run_record(robot, problem.value.scene, settings, seed)
-    output = _Output(out)  # locked from here until the run ends
+    record = run_record(robot, problem.value.scene, settings, seed, q_start)
+    kind = checks.stream_kind(out)
+    if kind is not None and resume:
+        raise InvalidInputError(f"resume (--resume) reads the output back, and {_stream_name(out, kind)} cannot be "
+                                "read back; resume a batch that writes to a file")
+    output = _Output(out) if kind is None else _StreamOutput(out, kind)  # a file is locked until the run ends
     ok = False
     try:
         done, tasks = _start_output(output, columns, record, goals, seed, problem, resume=resume,
@@ -644,7 +769,7 @@ def run_batch(
         for task, solution in ex.map_unordered(solve_goal, tasks, desc="batch", unit="goal"):
             if task.goal.id in written:  # each task is yielded once; never write a row twice
                 continue
-            output.write(_csv_line(solution.cells(columns, robot.joint_names)))
+            output.write(_csv_line(solution.cells(columns, robot.joint_names), output.newline))
             written.add(task.goal.id)
             solved += solution.success
             failed += not solution.success
@@ -656,9 +781,13 @@ def run_batch(
                        time.perf_counter() - start, tuple(robot.joint_names), robot.tip)
 
 
-def _start_output(output: _Output, columns: list[str], record: dict[str, Any], goals: list[BatchGoal], seed: int,
-                  problem: Shared[BatchProblem], *, resume: bool, overwrite: bool) -> tuple[dict[str, bool], list]:
+def _start_output(output: _Output | _StreamOutput, columns: list[str], record: dict[str, Any], goals: list[BatchGoal],
+                  seed: int, problem: Shared[BatchProblem], *, resume: bool, overwrite: bool
+                  ) -> tuple[dict[str, bool], list]:
     """Check the locked output, then make it ready to append to; the goals already done and the tasks left."""
+    if isinstance(output, _StreamOutput):  # rows in order; nothing read back, no record beside a stream
+        output.write(_csv_line(columns))
+        return {}, [BatchTask(problem, g, task_seed(seed, g.id)) for g in goals]
     out, meta = output.path, record_path(output.path)
     data = output.read()
     if data and not (resume or overwrite):
@@ -689,6 +818,7 @@ def _start_output(output: _Output, columns: list[str], record: dict[str, Any], g
     wanted = {g.id for g in goals}
     done = {k: v for k, v in done.items() if k in wanted}
     if keep:
+        output.newline = _newline(data, columns)  # rows appended keep the file's line ending
         os.ftruncate(output.fd, keep)  # drop a line cut mid-write, so appending starts on a clean line
     else:
         os.ftruncate(output.fd, 0)
@@ -712,6 +842,8 @@ def _write_record(meta: Path, record: dict[str, Any]) -> None:
 
 def check_distinct_paths(out: str | os.PathLike, goals_path: str | os.PathLike) -> None:
     """Refuse an output that is the goals file itself (the same path, or the same file by another name)."""
+    if checks.stream_kind(out) is not None:  # the standard output, a device or a pipe: it destroys no file
+        return
     out, goals_path = Path(out), Path(goals_path)
     same = out.resolve() == goals_path.resolve()
     if not same and out.exists() and goals_path.exists():
@@ -729,7 +861,9 @@ class ManySolutions:
         q: (N, nq) goal configurations (the best try for a failed goal), columns in ``joint_names`` order.
         success: (N,) bool, verified as for :func:`armswarm.plan`.
         error: (N,) tip position errors; rotation_error: (N,) orientation errors (rad), NaN for
-            position goals; clearance: (N,) minimum signed distances.
+            position goals; clearance: (N,) minimum signed distances, rounded as the batch CSV's column
+            (:func:`round_clearance`), so they equal its values exactly; ``plan().clearance`` is the unrounded
+            distance, which can differ in its last bits between processes and threads.
         status: (N,) the plans' statuses (``"converged"``, ``"unreachable"``, ...); message: (N,) their sentences.
         seed: (N,) each goal's seed (``task_seed(seed, str(i))``); time_s: (N,) wall time per goal [s].
         joint_names, tip_frame: the robot's joints and tip frame.
@@ -783,7 +917,7 @@ def _as_batch_goals(goals: Any) -> list[BatchGoal]:
 
 
 def solve_many(robot: Robot, goals: Any, scene: ObstacleLike = (), *, seed: int = 0,
-               executor: Executor | None = None, settings: PlanSettings | None = None,
+               executor: Executor | None = None, settings: PlanSettings | None = None, start: Any = None,
                **options: Any) -> ManySolutions:
     """Solve many goals for one robot and scene into arrays (no file): the Python form of ``armswarm batch``.
 
@@ -795,13 +929,18 @@ def solve_many(robot: Robot, goals: Any, scene: ObstacleLike = (), *, seed: int 
             so its answer is the row :func:`run_batch` writes for a goals CSV without an ``id`` column.
         seed: the run's seed (>= 0); the same seed gives the same arrays on every executor.
         executor: where to run (:class:`~armswarm.executor.Executor`; default: this process).
-        settings, **options: as for :func:`run_batch` (no path and no wall-time bound by default).
+        settings, **options: as for :func:`run_batch` (no path by default; ``plan()``'s time budget).
+        start: the start configuration of every goal, as for :func:`armswarm.plan`.
+
+    ``rotation_error`` is NaN for position goals, as :attr:`Plan.rotation_error <armswarm.Plan.rotation_error>`.
     """
     robot = as_robot(robot)
     seed = checks.count(seed, "seed", 0)
     settings = batch_settings(settings, **options)
     batch_goals = _as_batch_goals(goals)
-    problem = Shared(BatchProblem(robot, as_scene(scene), settings))
+    q_start = None if start is None else parse_start(robot, start)
+    _warn_ignored(settings, batch_goals)
+    problem = Shared(BatchProblem(robot, as_scene(scene), settings, q_start))
     tasks = [BatchTask(problem, g, task_seed(seed, g.id)) for g in batch_goals]
     own = executor is None
     ex = Executor(workers=1) if own else executor

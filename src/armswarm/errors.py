@@ -8,6 +8,7 @@ failed :class:`~armswarm.Plan` with a ``status`` instead.
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Iterable
 
 
@@ -20,13 +21,24 @@ class InvalidInputError(ArmswarmError, ValueError):
 
 
 class UnknownChoiceError(InvalidInputError):
-    """A name that is not one of the valid choices; ``choices`` lists those."""
+    """A name that is not one of the valid choices; ``choices`` lists those, and ``suggestion`` is the
+    closest of them to a misspelt name (``methd``: ``method``), or None."""
 
     def __init__(self, what: str, value: object, choices: Iterable[str]):
         self.what = what
         self.value = value
         self.choices = tuple(choices)
-        super().__init__(f"unknown {what} {value!r}; valid choices: {', '.join(self.choices)}")
+        self.suggestion = closest(value, self.choices)
+        hint = f"did you mean {self.suggestion!r}? " if self.suggestion is not None else ""
+        super().__init__(f"unknown {what} {value!r}; {hint}valid choices: {', '.join(self.choices)}")
+
+
+def closest(value: object, choices: Iterable[str]) -> str | None:
+    """The choice nearest to a misspelt ``value`` (difflib's ratio at least 0.6), or None."""
+    if not isinstance(value, str):
+        return None
+    match = difflib.get_close_matches(value, [c for c in choices if isinstance(c, str)], n=1, cutoff=0.6)
+    return match[0] if match else None
 
 
 class FrameNotFoundError(UnknownChoiceError):
@@ -63,3 +75,12 @@ class SceneFileNotFoundError(SceneError, FileNotFoundError):
 
 class OutputError(ArmswarmError):
     """An output file could not be written while the work ran (the disk full, say); what was written stays."""
+
+
+class ArmswarmWarning(UserWarning):
+    """Root of the warnings armswarm gives (the work goes on, but something may not be what was meant)."""
+
+
+class OptionIgnoredWarning(ArmswarmWarning):
+    """An option that has no effect in the pipeline that runs (``penalty`` when local solves go first,
+    ``path_max_iter`` with OMPL, ...). The message names the option and says when it would apply."""

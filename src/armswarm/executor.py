@@ -293,7 +293,9 @@ def _probe_scheduler(address: str, timeout_s: float) -> None:
     from distributed.comm import connect
 
     async def identity() -> Any:
-        comm = await connect(address, timeout=timeout_s)
+        # connect()'s own timeout is shorter, so a connection made and never answered (no handshake)
+        # is what reaches the outer bound below
+        comm = await connect(address, timeout=0.6 * timeout_s)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
@@ -308,6 +310,9 @@ def _probe_scheduler(address: str, timeout_s: float) -> None:
             f"cannot reach the Dask scheduler at {address!r} within {timeout_s:g} s ({why}); start one with "
             "`dask scheduler` and `dask worker <address>`, or use scheduler 'local'")
 
+    refusal = _tcp_refusal(address, 0.5 * timeout_s)
+    if refusal is not None:
+        raise unreachable(refusal)
     pool = ThreadPoolExecutor(1, thread_name_prefix="armswarm-dask-probe")
     try:
         reply = pool.submit(asyncio.run, bounded()).result(timeout_s + 5)
@@ -315,10 +320,39 @@ def _probe_scheduler(address: str, timeout_s: float) -> None:
         raise unreachable("it accepted the connection but did not answer") from None
     except (OSError, ValueError, TypeError) as exc:
         raise unreachable(str(exc) or type(exc).__name__) from None
+    except Exception as exc:  # e.g. an HTTP server (the dashboard's port): its reply read as a frame length
+        raise unreachable(f"what answered does not speak Dask's protocol: {type(exc).__name__}; is it the "
+                          "scheduler's port (8786 by default), not the dashboard's?") from None
     finally:
         pool.shutdown(wait=False)
     if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
         raise unreachable(f"what answered is not a Dask scheduler: {reprlib.repr(reply)}")
+
+
+def _tcp_refusal(address: str, timeout_s: float) -> str | None:
+    """Why a plain TCP connection to a ``tcp://`` ``address`` fails, or None when it is made (or the address
+    is not plain TCP): tried before Dask's handshake because ``distributed.comm.connect`` retries a refused
+    connection until its timeout and then reports only the timeout."""
+    import socket
+
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme != "tcp":
+            return None
+        host, port = parse_host_port(location)
+    except (ValueError, TypeError):
+        return None  # the handshake names the bad address
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except ConnectionRefusedError:
+        return "the connection was refused: nothing listens at that address and port"
+    except TimeoutError:
+        return "the connection attempt got no answer: a wrong host, or a firewall in between"
+    except OSError as exc:
+        return str(exc) or type(exc).__name__
+    return None
 
 
 def _check_workers(workers: Any) -> int | None:

@@ -5,6 +5,12 @@ matrix (:func:`pose_matrix` builds one from a position and a quaternion (w, x, y
 roll-pitch-yaw), or a ``pin.SE3``, all in the world frame and the robot's length unit. A :class:`Goal` is plain
 data: it measures tip poses handed to it (it never calls the robot). Orientation error is the angle
 of the rotation between the tip's orientation and the goal's (:func:`rotation_angle`, rad).
+
+Orientations copied from other tools are taken as meant: a quaternion whose norm is within 1e-3 of 1
+(``0.7071, 0, 0.7071, 0``: norm 0.99999) is normalised, and a rotation matrix within 1e-4 of
+orthonormal (largest entry of ``R R^T - I``; a ``pin.SE3`` built from such a quaternion) is replaced by
+the nearest rotation. Beyond those tolerances the error states how far off the input is, the
+tolerance and the fix (:func:`armswarm.checks.unit_quaternion`, :func:`armswarm.checks.rotation_matrix`).
 """
 
 from __future__ import annotations
@@ -54,12 +60,9 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
 
 def quaternion_matrix(w: float, x: float, y: float, z: float) -> np.ndarray:
     """(3, 3) rotation of a unit quaternion given scalar first (w, x, y, z), as in Eigen's constructor
-    and ROS's ``geometry_msgs/Quaternion`` fields; a norm off 1 by more than 1e-6 is refused."""
-    quat = np.array([w, x, y, z], dtype=float)
-    norm = float(np.linalg.norm(quat)) if np.all(np.isfinite(quat)) else math.nan
-    if not abs(norm - 1.0) <= 1e-6:
-        raise InvalidInputError(f"a quaternion (w, x, y, z) must be finite with norm 1, got {quat.tolist()} "
-                                f"(norm {norm:.6g})")
+    and ROS's ``geometry_msgs/Quaternion`` fields; a norm within 1e-3 of 1 is normalised, one further
+    off is refused (:func:`armswarm.checks.unit_quaternion`)."""
+    quat, _ = checks.unit_quaternion([w, x, y, z])
     return np.array(pin.Quaternion(*quat).matrix())
 
 
@@ -136,9 +139,8 @@ class Goal:
                 raise InvalidInputError(f"goal must be {_GOAL_FORMS}, got {checks.short_repr(goal)}")
         if not np.all(np.isfinite(position)):
             raise InvalidInputError(f"goal must be finite, got {position.tolist()}")
-        if rotation is not None and (not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6)
-                                     or np.linalg.det(rotation) <= 0):
-            raise InvalidInputError(f"goal orientation is not a rotation matrix: {rotation.tolist()}")
+        if rotation is not None:
+            rotation = np.ascontiguousarray(checks.rotation_matrix(rotation, "goal orientation"))
         tol = default_tol(reach) if tol is None else checks.positive(tol, "tol")
         rot_tol = DEFAULT_ROT_TOL if rot_tol is None else checks.positive(rot_tol, "rot_tol", "angle (rad)")
         return cls(position, rotation, tol, rot_tol, reach / (2 * math.pi))

@@ -35,9 +35,9 @@ from typing import Any
 
 import numpy as np
 
-from .checks import MAX_SCENE_FILE_BYTES
+from .checks import scene_file_text
 from .checks import short_repr as _short
-from .errors import SceneError, SceneFileNotFoundError
+from .errors import SceneError
 
 #: Frame ids read as the world frame (an object's ``header.frame_id``); others are refused.
 WORLD_FRAMES = ("", "world", "/world", "map", "/map")
@@ -327,15 +327,7 @@ def scene_data_from_moveit(source: str | os.PathLike | Mapping | list, *,
         raise SceneError(f"Scene.from_moveit takes a .yaml/.scene file or a PlanningScene dict, got "
                          f"{type(source).__name__}")
     path = Path(source)
-    if not path.is_file():
-        raise SceneFileNotFoundError(f"MoveIt scene file not found: {path}")
-    if path.stat().st_size > MAX_SCENE_FILE_BYTES:
-        raise SceneError(f"scene file {path} is {path.stat().st_size / 1e6:.0f} MB; the limit is "
-                         f"{MAX_SCENE_FILE_BYTES / 1e6:.0f} MB")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise SceneError(f"MoveIt scene file {path} is not valid UTF-8 text (byte {exc.start})") from None
+    text = scene_file_text(path, "MoveIt scene file")
     suffix = path.suffix.lower()
     if suffix == ".scene":
         data = scene_data_from_text(text, source=str(path))

@@ -13,15 +13,25 @@
 from __future__ import annotations
 
 import time
+import warnings
 from typing import Any
 
 import numpy as np
 
+from .errors import OptionIgnoredWarning
 from .goal import JointGoal, default_tol  # noqa: F401 - default_tol is part of this module's API
+from .optim import SolverOptions
 from .optim.base import as_generator
 from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal, timed_and_proven
 from .path.ompl_backend import planner_name
-from .problem import Problem, build_problem, check_start_free, infeasible_reason, parse_goal_configuration
+from .problem import (
+    Problem,
+    build_problem,
+    check_start_free,
+    ignored_options,
+    infeasible_reason,
+    parse_goal_configuration,
+)
 from .report import report, report_infeasible, verify
 from .result import Plan
 from .robot import Robot
@@ -51,7 +61,12 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
         **options: any option of :class:`~armswarm.settings.PlanSettings` (an unknown name raises
             :class:`~armswarm.UnknownChoiceError` listing the valid ones, before anything runs):
 
-            * ``method``: ``"de"``, ``"pso-w"``, ``"pso-c"`` (default), ``"qpso-w"`` or ``"qpso-c"``;
+            * ``method``: ``"de"``, ``"pso-w"``, ``"pso-c"``, ``"qpso-w"`` or ``"qpso-c"``: naming one runs
+              that optimiser's swarm first (``strategy="swarm"``, the paper's pipeline: ``iterations``
+              is its loop count, ``callback`` sees each iteration) unless ``strategy`` is given too.
+              Without it the default pipeline runs (``strategy="auto"``: local solves first, then a
+              PSO-C swarm on the goal's self-motion manifold), and ``plan.method`` says which stage
+              found the answer (``"auto: local solve"``, ``"auto: seeds"``, ``"auto: swarm (pso-c)"``);
             * ``tol``: position tolerance, default ``reach / 500`` (0.1 for the paper's arm);
               ``rot_tol``: orientation tolerance of a pose goal (rad, default 0.01);
             * ``penalty``: ``"paper"`` (Eq. 2: error + collision weight) or ``"clearance"`` (smooth);
@@ -85,16 +100,31 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
     Returns:
         A :class:`Plan`. An unreachable or infeasible goal is a failed plan with its ``status``,
         not an exception; bad input raises :class:`~armswarm.InvalidInputError`.
+
+    Warns:
+        OptionIgnoredWarning: for each option that has no effect in the pipeline that runs
+            (:meth:`PlanSettings.ignored_options <armswarm.settings.PlanSettings.ignored_options>`:
+            ``penalty`` or a numeric ``swarm_tol`` when local solves go first, ``prefer`` when the
+            swarm goes first, path options with ``path=False``, ``rot_tol`` on a position goal,
+            search options for a :class:`~armswarm.JointGoal`, ...), and when a ``callback`` was
+            never called because no swarm iteration ran.
     """
     started = time.perf_counter()
     if isinstance(goal, JointGoal):
         return _plan_to_configuration(robot, goal, obstacles, start, seed, settings, options, started)
     problem = build_problem(robot, goal, obstacles, start=start, settings=settings, **options)
+    for _, why in ignored_options(problem):
+        warnings.warn(why, OptionIgnoredWarning, stacklevel=2)
     reason = infeasible_reason(problem)
     if reason is not None:
         return report_infeasible(problem, reason, seed, started)
     check_start_free(problem)
     found = search_goal_configuration(problem, seed)
+    if problem.settings.swarm.callback is not None and found.swarm is None and problem.settings.local_first:
+        warnings.warn("callback was not called: the default pipeline (strategy='auto') found its answer "
+                      f"({found.found_by or 'none'}) before any swarm iteration; the callback sees every swarm "
+                      "iteration: name a method (method='pso-c') or set strategy='swarm' to run the swarm",
+                      OptionIgnoredWarning, stacklevel=2)
     q, path_info, trajectory = found.q, None, None
     verdict = verify(problem, q)
     if problem.settings.path and verdict.ok(problem):
@@ -113,6 +143,12 @@ def _plan_to_configuration(robot: Any, goal: JointGoal, obstacles: ObstacleLike,
     arm = as_robot(robot)
     q_goal = parse_goal_configuration(arm, goal)
     problem = build_problem(arm, arm.fk_pose(q_goal), obstacles, start=start, settings=settings, **options)
+    for name in sorted(set(options) & _SEARCH_OPTIONS):
+        warnings.warn(f"{name} has no effect with a JointGoal (the goal configuration is given, not searched); it "
+                      "applies to a tip goal (a position or a pose)", OptionIgnoredWarning, stacklevel=3)
+    for name, why in problem.settings.ignored_options():
+        if name not in _SEARCH_OPTIONS:
+            warnings.warn(why, OptionIgnoredWarning, stacklevel=3)
     check_start_free(problem)
     if problem.exact.collides_exactly(q_goal) or problem.search.collides_exactly(q_goal):
         pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(q_goal)) or \
@@ -125,6 +161,11 @@ def _plan_to_configuration(robot: Any, goal: JointGoal, obstacles: ObstacleLike,
     if problem.settings.path and verdict.ok(problem):
         _, path_info, trajectory = _path_stage(problem, found, as_generator(seed).spawn(1)[0])
     return report(problem, found, q_goal, verdict, path_info, trajectory, seed, started)
+
+
+# The options only the goal-configuration search reads (a JointGoal has none).
+_SEARCH_OPTIONS = frozenset({*SolverOptions.names(), "strategy", "time_budget_s", "prefer", "tol", "rot_tol", "penalty",
+                             "singularity_band_deg", "swarm_tol"})
 
 
 def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator

@@ -24,7 +24,7 @@ from .errors import InvalidInputError, UnknownChoiceError
 from .goal import Goal
 from .robot import Robot, as_robot
 from .scene import ObstacleLike, Scene, as_scene
-from .settings import PAPER_SINGULARITY_BAND_DEG, PlanSettings
+from .settings import PAPER_SINGULARITY_BAND_DEG, PlanSettings, check_against_goal
 
 # swarm_tol="auto": the swarm hands over to the polish at this goal cost per unit of reach
 # (5 for the paper's arm, 0.11 m for a Panda), never below the tolerances themselves.
@@ -149,6 +149,7 @@ def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, star
         raise InvalidInputError(f"robot {robot.name!r} cannot move its tip {robot.tip!r} (reach 0: no joint between "
                                 "the base and the tip moves it); choose a tip further along the chain")
     target = Goal.parse(goal, reach=robot.reach, tol=settings.tol, rot_tol=settings.rot_tol)
+    check_against_goal(settings, target.swarm_target, target.is_pose)
     scene = as_scene(obstacles)
     band = settings.singularity_band_deg
     if band is None:
@@ -160,6 +161,14 @@ def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, star
         exact=robot.collision_world(scene, self_collision=settings.self_collision, padding=settings.padding),
         handover=handover_cost(target, robot.reach, settings), singularity_band_rad=math.radians(band),
     )
+
+
+def ignored_options(problem: Problem) -> list[tuple[str, str]]:
+    """``(option, why)`` for every option that has no effect on this problem: the settings' own
+    (:meth:`PlanSettings.ignored_options <armswarm.settings.PlanSettings.ignored_options>`) and those
+    that depend on the goal (``rot_tol`` on a position goal)."""
+    goal = problem.goal
+    return [*problem.settings.ignored_options(), *check_against_goal(problem.settings, goal.swarm_target, goal.is_pose)]
 
 
 def infeasible_reason(problem: Problem) -> str | None:

@@ -24,6 +24,7 @@ import pinocchio as pin
 
 from .collision import CollisionWorld
 from .goal import Goal
+from .kinematics import is_prismatic
 
 # The polish aims this far below the reach (1e-9 of the arm's reach).
 POLISH_TOL_PER_REACH = 1e-9
@@ -272,6 +273,32 @@ def dls_step(J: np.ndarray, residual: np.ndarray, damping: float) -> np.ndarray:
     if len(A) == 1:  # eigenpy returns a (1, 1) matrix for a 1-vector
         return J[0] * (residual[0] / A[0, 0])
     return J.T @ eigenpy.LDLT(A).solve(residual)  # LDLT of the small SPD matrix: 4x quicker than numpy's solve
+
+
+def full_turn_joints(robot: Any) -> np.ndarray:
+    """(nq,) bool: the revolute joints whose range spans at least a full turn (2 pi), so that one
+    placement of the arm has several equivalent values of the joint within its limits (a UR5's +-2 pi;
+    a continuous joint's [-pi, pi] has its two ends)."""
+    model = robot.model
+    revolute = np.array([not is_prismatic(model.joints[j]) for j in range(1, model.njoints)], dtype=bool)
+    return revolute & (np.asarray(robot.upper) - np.asarray(robot.lower) >= 2 * math.pi - 1e-9)
+
+
+def nearest_turns(robot: Any, Q: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """``Q`` (nq,) or (S, nq) with each full-turn joint (:func:`full_turn_joints`) moved by whole turns to
+    the equivalent value nearest ``reference`` (nq,) that lies within the limits: the same placement
+    of every link, so the same tip pose and the same collisions. Other joints are left as they are."""
+    turn = full_turn_joints(robot)
+    Q = np.array(Q, dtype=float)
+    if not turn.any():
+        return Q
+    lower, upper = np.asarray(robot.lower)[turn], np.asarray(robot.upper)[turn]
+    x, ref = Q[..., turn], np.asarray(reference, dtype=float)[turn]
+    tau = 2 * math.pi
+    # |x + tau m - ref| is convex in m: the nearest whole turn, clipped to the turns that stay within limits
+    m = np.clip(np.round((ref - x) / tau), np.ceil((lower - x) / tau - 1e-12), np.floor((upper - x) / tau + 1e-12))
+    Q[..., turn] = np.clip(x + tau * m, lower, upper)
+    return Q
 
 
 def distinct_members(q_best: np.ndarray, population: np.ndarray, cost: np.ndarray,

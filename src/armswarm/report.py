@@ -13,8 +13,11 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+import coal
 import numpy as np
+import pinocchio as pin
 
+from .collision import CollisionWorld
 from .path import PathResult, Trajectory
 from .problem import Problem, joints_at_limits
 from .refine import goal_errors
@@ -52,6 +55,82 @@ def verify(problem: Problem, q: np.ndarray) -> Verdict:
         clearance = float(problem.search.clearance(q))
     collides = bool(problem.exact.in_collision(q)) or not clearance > 0
     return Verdict(error, rotation_error, collides, bool(problem.robot.within_limits(q)), clearance)
+
+
+# A clearance within this fraction of the reach of the fixed links' is taken to be theirs.
+FIXED_SLACK_PER_REACH = 1e-5
+
+
+def link_clearances(world: CollisionWorld, q: np.ndarray, clearance: float) -> tuple[float, float]:
+    """(moving, fixed): the clearance of the links that move (to the obstacles, less the padding, and to
+    each other) and of the links fixed to the world (a base on a table: the same in every configuration;
+    inf without any), given ``clearance``, the minimum of both at ``q`` in ``world`` (:func:`verify`).
+
+    On the fast model's hulls (the geometry :func:`verify` measured, microseconds) when the world has one
+    and ``clearance`` is positive; else with coal on ``world``'s geometry (milliseconds).
+    """
+    fast = world.fast
+    if fast is not None and not fast.blocked and clearance > 0:
+        fixed = fast.fixed_clearance
+        if clearance < fixed - FIXED_SLACK_PER_REACH * world.robot.reach:
+            return clearance, fixed  # the moving links set it
+        return float(fast.moving_clearance(q)[0]), fixed
+    return _coal_link_clearances(world, q, clearance)
+
+
+def _coal_link_clearances(world: CollisionWorld, q: np.ndarray, clearance: float) -> tuple[float, float]:
+    """:func:`link_clearances` measured with coal; the moving links only when the fixed ones set the minimum."""
+    robot = world.robot
+    objects = robot.collision_model.geometryObjects
+    fixed_ids = [k for k, obj in enumerate(objects) if obj.parentJoint == 0]
+    request = coal.DistanceRequest()
+
+    def distance(a: Any, pa: pin.SE3, b: Any, pb: pin.SE3) -> float:
+        return float(coal.distance(a, coal.Transform3s(pa.rotation, pa.translation), b,
+                                   coal.Transform3s(pb.rotation, pb.translation), request, coal.DistanceResult()))
+
+    fixed = math.inf
+    for k in fixed_ids:
+        for _, _, shape, placement in world.pieces:
+            fixed = min(fixed, distance(objects[k].geometry, objects[k].placement, shape, placement))
+    # the moving links set it (or it is NaN): nothing more to measure
+    if not clearance >= fixed - FIXED_SLACK_PER_REACH * robot.reach:
+        return clearance, fixed
+    data, gdata = robot.model.createData(), pin.GeometryData(robot.collision_model)
+    pin.updateGeometryPlacements(robot.model, data, robot.collision_model, gdata,
+                                 robot.to_pinocchio(np.asarray(q, dtype=float)[None])[0])
+    moving = math.inf
+    for k, obj in enumerate(objects):
+        if obj.parentJoint == 0:
+            continue
+        for _, _, shape, placement in world.pieces:
+            moving = min(moving, distance(obj.geometry, gdata.oMg[k], shape, placement) - world.padding)
+    if world.self_collision:
+        for a, b in robot.self_pair_indices:
+            moving = min(moving, distance(objects[a].geometry, gdata.oMg[a], objects[b].geometry, gdata.oMg[b]))
+    return moving, fixed
+
+
+def pipeline_name(problem: Problem, found: SearchResult) -> str:
+    """What searched, as :attr:`Plan.method <armswarm.Plan.method>` reports it: the method's name when its
+    swarm went first (a named method, ``strategy="swarm"``, ``swarm_tol="tol"``); for the default
+    pipeline ``"auto: local solve"``, ``"auto: seeds"``, ``"auto: swarm (pso-c)"`` or ``"auto: seeds
+    after swarm (pso-c)"``: the stage that found the answer, else the last that ran."""
+    settings = problem.settings
+    if found.found_by == "given":
+        return "joint goal (no search)"
+    if not settings.local_first:
+        return settings.method
+    swarm = f"swarm ({settings.method})"
+    if found.found_by == "start":
+        stage = "local solve"
+    elif found.found_by == "seeds":
+        stage = "seeds" if found.swarm is None else f"seeds after {swarm}"
+    elif found.found_by == "swarm" or found.swarm is not None:
+        stage = swarm
+    else:
+        stage = "seeds" if found.local_solves > 1 else "local solve"
+    return f"auto: {stage}"
 
 
 def _tolerances(problem: Problem) -> str:
@@ -93,8 +172,8 @@ def _found_how(problem: Problem, found: SearchResult) -> str:
         return "by a local solve from the start"
     if found.found_by == "seeds":
         return f"by local solves from seeds ({found.local_solves} solves)"
-    return f"after {plural(found.iterations, 'iteration')}" + ("" if not found.local_solves else
-                                                        f" of the swarm ({found.local_solves} local solves first)")
+    swarm = f"after {plural(found.iterations, 'iteration')} of the {problem.settings.method.upper()} swarm"
+    return swarm + ("" if not found.local_solves else f" ({found.local_solves} local solves first)")
 
 
 def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdict, path_info: PathResult | None,
@@ -118,7 +197,7 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
     elif problem.beyond_reach:
         status, message = "unreachable", (f"the goal is {problem.goal_distance:.4g} from the base, farther than the "
                                           f"reach {problem.robot.reach:.4g}; the closest configuration of a local "
-                                          f"solve is returned ({errors})")
+                                          f"solve is returned ({errors}){_collides_note(problem, q, verdict)}")
     elif not found.found_free:
         status, message = "infeasible", (f"every one of the {found.evaluations} configurations tried collides "
                                          f"({_tried(problem, found)}); the scene leaves the arm no free "
@@ -140,16 +219,17 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
         swarm_error, swarm_success = math.nan, False
     iterations = found.iterations
     history = np.array([problem.goal.cost(error, rotation_error)]) if result is None else result.history
+    # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
+    moving, fixed = link_clearances(problem.search, q, verdict.clearance)
     return Plan(
-        success=success, status=status, message=message, q=q, error=error,
-        # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
-        clearance=verdict.clearance,
+        success=success, status=status, message=message, q=q, error=error, clearance=moving, fixed_clearance=fixed,
         iterations=iterations, evaluations=found.evaluations, time_s=time.perf_counter() - started,
-        history=history, method=problem.settings.method, goal=goal.position, tol=goal.tol,
+        history=history, method=pipeline_name(problem, found), goal=goal.position, tol=goal.tol,
         start=problem.start, swarm_error=swarm_error, swarm_time_s=0.0 if result is None else result.time_s,
         polished=found.polished, found_by=found.found_by, local_solves=found.local_solves,
-        rotation_error=rotation_error, goal_rotation=goal.rotation, rot_tol=goal.rot_tol,
+        rotation_error=rotation_error if goal.is_pose else math.nan, goal_rotation=goal.rotation, rot_tol=goal.rot_tol,
         swarm_q=found.q_swarm, swarm_success=bool(swarm_success), seed=seed, robot=problem.robot,
+        from_swarm=found.q_swarm is not None and (found.found_by == "swarm" or not problem.settings.local_first),
         scene=problem.scene, swarm_population=None if result is None else result.population,
         swarm_population_cost=None if result is None else result.population_fun,
         path=None if path_info is None else path_info.path, trajectory=trajectory, path_info=path_info,
@@ -157,13 +237,26 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
     )
 
 
+def _collides_note(problem: Problem, q: np.ndarray, verdict: Verdict) -> str:
+    """``"; it collides (pairs) ..."`` for a returned configuration that is in collision, else ``"; it is
+    collision-free"``: a configuration returned without success must say whether it can be used."""
+    if not verdict.collides:
+        return "; it is collision-free"
+    pairs = problem.exact.colliding_pairs(q) or problem.search.colliding_pairs(q)
+    named = ", ".join(f"{a} with {b}" for a, b in pairs[:3]) + (", ..." if len(pairs) > 3 else "")
+    return (f"; it is in collision ({named or 'closer than the padding'}), so it is no configuration to move to")
+
+
 def report_infeasible(problem: Problem, reason: str, seed: Any, started: float) -> Plan:
     """A failed plan decided before any search (the start configuration is returned as ``q``)."""
     q = problem.start
     error, rotation_error = goal_errors(problem.robot, problem.goal, q)
+    clearance = float(problem.exact.clearance(q))
+    moving, fixed = link_clearances(problem.exact, q, clearance)
     return Plan(success=False, status="infeasible", message=reason, q=q.copy(), error=error,
-                clearance=float(problem.exact.clearance(q)), iterations=0, evaluations=0,
-                time_s=time.perf_counter() - started, history=np.empty(0), method=problem.settings.method,
+                clearance=moving, fixed_clearance=fixed, iterations=0, evaluations=0,
+                time_s=time.perf_counter() - started, history=np.empty(0), method="no search", found_by="",
                 goal=problem.goal.position, tol=problem.goal.tol, start=q, swarm_error=error, swarm_time_s=0.0,
-                polished=False, rotation_error=rotation_error, goal_rotation=problem.goal.rotation,
+                polished=False, rotation_error=rotation_error if problem.goal.is_pose else math.nan,
+                goal_rotation=problem.goal.rotation,
                 rot_tol=problem.goal.rot_tol, seed=seed, robot=problem.robot, scene=problem.scene)

@@ -35,10 +35,17 @@ class Plan:
         q: (nq,) the goal configuration (the best found, also when not successful).
         error: tip distance to the goal at ``q`` (the robot's length unit).
         rotation_error, goal_rotation, rot_tol: for pose goals, the orientation error at ``q``
-            (rad), the goal orientation (3, 3) and its tolerance (0 / None for position goals).
-        clearance: minimum signed distance of ``q`` to obstacles and itself (negative = penetration),
-            on the search geometry: for mesh robots searched on convex hulls, a lower bound of the
-            exact distance (``robot.clearance(plan.q, plan.scene)`` gives the exact one).
+            (rad), the goal orientation (3, 3) and its tolerance; for position goals NaN, None and
+            None (``to_dict()`` and the CSV rows write NaN as null / an empty cell; ``solve_many``
+            has NaN too).
+        clearance: minimum signed distance of the links that move at ``q`` to the obstacles (less the
+            padding) and to each other (negative = penetration), on the search geometry: for mesh
+            robots searched on convex hulls, a lower bound of the exact distance. Links fixed to the
+            world (a base standing on a table) are left out: their distance is the same for every
+            configuration, ``fixed_clearance``. ``robot.clearance(plan.q, plan.scene)`` is the exact
+            minimum of both.
+        fixed_clearance: the distance of the links fixed to the world to the obstacles (inf without
+            any such link or obstacle).
         iterations: the swarm's loop count: iterations until its best cost met ``swarm_tol`` (with
             ``swarm_tol="tol"`` the paper's: until the tolerance was met); 0 when the swarm did not run.
         evaluations: configurations evaluated by the search (local-solver steps, collision checks,
@@ -54,8 +61,15 @@ class Plan:
             (with ``swarm_tol="tol"`` the paper's "average error" and "converging time"); NaN and 0
             when the swarm did not run.
         swarm_q: the swarm's own answer, before the polish; swarm_success: whether it alone met
-            the tolerance collision-free (the paper's success).
+            the tolerance collision-free (the paper's success); from_swarm: whether ``q`` is the
+            swarm's answer (polished or not), rather than a local solve's or the closest free
+            configuration seen.
         polished: whether the polish changed ``q``.
+        method: what searched: the optimiser's name (``"pso-c"``) when its swarm went first (a named
+            ``method``, ``strategy="swarm"``); with the default pipeline ``"auto: local solve"``,
+            ``"auto: seeds"``, ``"auto: swarm (pso-c)"`` (the stage that found ``q``, else the last
+            that ran); ``"joint goal (no search)"``; ``"no search"`` when the goal was decided
+            infeasible before any.
         path: (K, nq) waypoints from ``start`` to ``q``, every straight segment certified
             collision-free (None when no goal configuration or no path was found, or path=False).
         trajectory: the path timed within the joint velocity/acceleration limits (``.t``, ``.q``,
@@ -85,10 +99,12 @@ class Plan:
     local_solves: int = 0
     swarm_q: np.ndarray | None = None
     swarm_success: bool = False
-    rotation_error: float = 0.0
+    rotation_error: float = math.nan
     goal_rotation: np.ndarray | None = None
     rot_tol: float | None = None
     seed: Any = None
+    fixed_clearance: float = math.inf
+    from_swarm: bool = False
     robot: Robot | None = field(default=None, repr=False)
     scene: Scene | None = field(default=None, repr=False)
     swarm_population: np.ndarray | None = field(default=None, repr=False)
@@ -138,7 +154,9 @@ class Plan:
         return written
 
     def _repr_html_(self) -> str | None:
-        """Jupyter's rich display: the self-contained page in an iframe (None without a robot)."""
+        """Jupyter's rich display: the self-contained page in an iframe (None without a robot), the
+        robot's meshes simplified to at most :data:`~armswarm.viz.plan_html.INLINE_MAX_FACES` triangles
+        (a Panda plan: about 1.5 MB instead of the 4.3 MB ``save_html`` writes)."""
         if self.robot is None:
             return None
         from .viz.plan_html import plan_iframe
@@ -173,6 +191,7 @@ class Plan:
         return {
             "success": self.success, "status": self.status, "message": self.message,
             "q": self.q.tolist(), "error": self.error, "clearance": _finite_or_none(self.clearance),
+            "fixed_clearance": _finite_or_none(self.fixed_clearance),
             "iterations": self.iterations, "evaluations": self.evaluations, "time_s": self.time_s,
             "swarm_error": _finite_or_none(self.swarm_error), "swarm_time_s": self.swarm_time_s,
             "polished": self.polished, "found_by": self.found_by, "local_solves": self.local_solves,
@@ -201,13 +220,24 @@ class Plan:
         deg = np.degrees(self.q)
         robot = self.robot.name if self.robot is not None else "robot"
         scene = (self.scene.name or f"{len(self.scene)} obstacles") if self.scene is not None else ""
-        if self.iterations or self.found_by == "swarm":
-            search = (f"  error {self.error:.3e} (swarm {self.swarm_error:.4g}, "
-                      f"then {'polished' if self.polished else 'no polish'})   clearance {self.clearance:.4g}")
+        clearance = f"   clearance {self.clearance:.4g}"
+        if self.fixed_clearance < self.clearance:
+            clearance += f" (links fixed to the world: {self.fixed_clearance:.4g})"
+        if self.swarm_q is not None and self.from_swarm:
+            how = f"the swarm's {self.swarm_error:.3g}, polished" if self.polished else "the swarm's answer as it was"
+            search = f"  error {self.error:.3e} ({how}){clearance}"
+        elif self.swarm_q is not None:
+            source = {"start": "a local solve from the start", "seeds": "local solves from seeds"}.get(
+                self.found_by, "the closest configuration seen")
+            verdict = "" if self.swarm_success else ", not a collision-free answer"
+            search = (f"  error {self.error:.3e} (from {source}; the swarm's best: error {self.swarm_error:.3g}"
+                      f"{verdict}){clearance}")
+        else:
+            search = f"  error {self.error:.3e}{clearance}"
+        if self.iterations or self.swarm_q is not None:
             effort = (f"  iterations {self.iterations}   evaluations {self.evaluations}"
                       f"   time {self.time_s * 1e3:.2f} ms (swarm {self.swarm_time_s * 1e3:.2f} ms)")
         else:
-            search = f"  error {self.error:.3e}   clearance {self.clearance:.4g}"
             effort = (f"  local solves {self.local_solves}   evaluations {self.evaluations}"
                       f"   time {self.time_s * 1e3:.2f} ms")
         lines = [

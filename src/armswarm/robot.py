@@ -75,6 +75,10 @@ class Robot:
             joints it names (joints of this robot only: locked ones are ignored); the others stay
             at the reference configuration (zeros clipped to the limits). Empty without an SRDF.
         srdf_path: the SRDF file, or None.
+        locked_joints: the joints locked (name -> value), as given, or as chosen for a model whose
+            chain ends in a gripper when neither ``tip`` nor ``locked_joints`` is given
+            (:func:`gripper_fingers`: the Panda's fingers, locked at 0 with the tip on
+            ``panda_hand_tcp``, as ``load_robot("panda")`` has them); ``locked_joints={}`` keeps them.
         visual_model: the ``pin.GeometryModel`` drawn for robots made by :meth:`from_pinocchio`
             with one (URDF robots read their ``<visual>`` elements when drawn), else None.
     """
@@ -129,6 +133,11 @@ class Robot:
                srdf: str | os.PathLike | None, locked_joints: Mapping[str, float] | None) -> None:
         """Lock joints, check the model, read the SRDF and bind (shared by URDF and Pinocchio robots)."""
         source = self.source
+        if tip is None and locked_joints is None:  # a chain that ends in a gripper: lock its fingers
+            gripper = gripper_fingers(model)
+            if gripper is not None:
+                locked_joints, tip = gripper
+        self.locked_joints: dict[str, float] = dict(locked_joints or {})
         if locked_joints:
             model, (geometry, *visual) = self._lock(
                 model, [geometry] + ([self.visual_model] if self.visual_model is not None else []),
@@ -416,7 +425,7 @@ class Robot:
         out.name, out.urdf_text, out.source = self.name, self.urdf_text, self.source
         out.urdf_path, out.package_dirs = self.urdf_path, self.package_dirs
         out.visual_model, out._pinocchio_models = self.visual_model, self._pinocchio_models
-        out.srdf_path = self.srdf_path
+        out.srdf_path, out.locked_joints = self.srdf_path, self.locked_joints
         out._init_args = {**self._init_args, "convex_hulls": True}
         out._bind(self.model, hulls, self.tip, self_pairs=self.self_pair_indices)
         out.named_states = self.named_states
@@ -664,6 +673,39 @@ class Robot:
     def colliding_pairs(self, q: Any, obstacles: ObstacleLike = None) -> list[tuple[str, str]]:
         """Names of the (link, obstacle-or-link) pairs in contact at one configuration."""
         return self.collision_world(obstacles).colliding_pairs(q)
+
+
+# A gripper's fingers: each branch of joints off the hand is at most this many joints long.
+MAX_FINGER_JOINTS = 2
+
+
+def gripper_fingers(model: pin.Model) -> tuple[dict[str, float], str] | None:
+    """(joints to lock, tip frame) when ``model``'s chain ends in a gripper: the joints branch, below
+    one joint (the hand's) of a chain of at least two, into two or more short branches (at most
+    :data:`MAX_FINGER_JOINTS` joints each, one coordinate each): the fingers, locked at 0 clipped to their
+    limits, and the tip on the hand's last body frame (the Panda: its two finger joints, and
+    ``panda_hand_tcp``); else None."""
+    children: dict[int, list[int]] = {j: [] for j in range(model.njoints)}
+    for j in range(1, model.njoints):
+        children[model.parents[j]].append(j)
+    chains = [chain_to(model, j) for j in range(1, model.njoints) if not children[j]]
+    if len(chains) < 2:
+        return None
+    common = 0
+    while all(len(c) > common and c[common] == chains[0][common] for c in chains):
+        common += 1
+    if common < 2 or any(len(c) - common > MAX_FINGER_JOINTS for c in chains):
+        return None
+    hand = chains[0][common - 1]
+    fingers = sorted({j for c in chains for j in c[common:]})
+    if any(model.joints[j].nq != 1 for j in fingers):
+        return None
+    locked = {}
+    for j in fingers:
+        k = model.joints[j].idx_q
+        locked[model.names[j]] = float(np.clip(0.0, model.lowerPositionLimit[k], model.upperPositionLimit[k]))
+    frames = [i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY and f.parentJoint == hand]
+    return (locked, model.frames[max(frames)].name) if frames else None
 
 
 def _pinocchio_parts(value: Any) -> tuple[pin.Model, Any, Any] | None:

@@ -8,7 +8,11 @@ Scene files (TOML or JSON) hold a ``name`` and a list of ``obstacles`` tables, e
 (``box``, ``prism``, ``sphere``, ``capsule``, ``cylinder``, ``mesh``) and that type's fields; see
 ``examples/scenes/shelf.toml``. A mesh ``path`` is relative to the scene file. An optional
 ``[region]`` table (``center``, ``size``) names an axis-aligned box where goal tips are meant to lie
-(the clutter benchmark's target region, :class:`Region`); it does not collide.
+(the clutter benchmark's target region, :class:`Region`); it does not collide. The ``obstacles`` list
+is required in a file, in both formats: a scene without obstacles says ``obstacles = []`` (TOML) or
+``"obstacles": []`` (JSON), so an empty file, one of comments only, ``{}`` or a ``name`` alone is
+refused rather than read as free space (a truncated or misspelt file must not make a plan
+collision-free by accident); :meth:`Scene.to_file` writes the empty list.
 """
 
 from __future__ import annotations
@@ -27,7 +31,6 @@ import numpy as np
 import pinocchio as pin
 
 from . import checks
-from .checks import MAX_SCENE_FILE_BYTES
 from .errors import SceneError, SceneFileNotFoundError, UnknownChoiceError
 from .moveit import WORLD_FRAMES, scene_data_from_moveit
 
@@ -76,6 +79,11 @@ def _rotation(value: Any) -> Mat3:
         return _IDENTITY
     arr = _numbers(value, "rotation", "roll-pitch-yaw (3 angles, rad) or a 3x3 matrix")
     if arr.shape == (3,):
+        big = [float(a) for a in arr if abs(a) > 2 * math.pi]
+        if big:  # no one writes a roll, pitch or yaw beyond a full turn in radians: these are degrees
+            rad = [round(math.radians(a), 4) for a in arr.tolist()]
+            raise SceneError(f"rotation {arr.tolist()} is roll, pitch, yaw in radians, and {big[0]:g} is more than a "
+                             f"full turn (2 pi); if these are degrees, write rotation = {rad}")
         arr = pin.rpy.rpyToMatrix(*arr)
     if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
         raise SceneError(f"rotation must be roll-pitch-yaw (3 angles, rad) or a 3x3 matrix, got {value!r}")
@@ -680,20 +688,12 @@ class Scene:
     def from_file(cls, path: str | Path) -> Scene:
         """Load a scene from a ``.toml`` or ``.json`` file (format in the module docstring)."""
         path = Path(path)
-        if not path.is_file():
-            raise SceneFileNotFoundError(f"scene file not found: {path}")
         suffix = path.suffix.lower()
-        if suffix not in (".toml", ".json"):
+        if path.is_file() and suffix not in (".toml", ".json"):
             raise SceneError(f"scene file {path} must end in .toml or .json, not {suffix or '(none)'}")
-        if path.stat().st_size > MAX_SCENE_FILE_BYTES:
-            raise SceneError(f"scene file {path} is {path.stat().st_size / 1e6:.0f} MB; the limit is "
-                             f"{MAX_SCENE_FILE_BYTES / 1e6:.0f} MB")
-        try:
-            text = path.read_bytes().decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise SceneError(f"scene file {path} is not valid UTF-8 text (byte {exc.start})") from None
-        try:
-            data = tomllib.loads(text) if suffix == ".toml" else json.loads(text)
+        text = checks.scene_file_text(path)
+        try:  # an empty JSON file reads as an empty TOML one does: a table without obstacles, refused below
+            data = tomllib.loads(text) if suffix == ".toml" else json.loads(text) if text.strip() else {}
         except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
             raise SceneError(f"cannot parse scene file {path}: {exc}") from None
         except RecursionError:
@@ -704,6 +704,10 @@ class Scene:
             scene = cls.from_dict(data, base_dir=path.parent)
         except SceneError as exc:
             raise type(exc)(f"scene file {path}: {exc}") from None
+        if "obstacles" not in data:  # after from_dict: a misspelt key ([[obstacle]]) gets its suggestion first
+            why = "is empty" if not text.strip() else "has no 'obstacles' list"
+            raise SceneError(f"scene file {path} {why}; a scene without obstacles says so: obstacles = [] in TOML, "
+                             "\"obstacles\": [] in JSON")
         return scene if scene.name else Scene(scene.obstacles, name=path.stem, region=scene.region)
 
     @classmethod
@@ -741,7 +745,7 @@ def _toml_value(value: Any) -> str:
 
 
 def _to_toml(data: dict[str, Any]) -> str:
-    lines = [f"name = {_toml_value(data['name'])}", ""]
+    lines = [f"name = {_toml_value(data['name'])}", *([] if data["obstacles"] else ["obstacles = []"]), ""]
     if data.get("region") is not None:
         lines.append("[region]")
         lines += [f"{key} = {_toml_value(val)}" for key, val in data["region"].items()]

@@ -19,8 +19,12 @@
    until an answer, the deadline, or the swarm's ``max_iter`` and :data:`LATE_SEEDS` are spent.
 
 Every answer is finished by the polish (:func:`~armswarm.refine.polish`: damped least squares that
-stays collision-free). A goal beyond the reach gets one local solve, the closest configuration, and
-no search. Without an answer, the closest collision-free configuration seen is returned.
+stays collision-free). A joint whose range spans a full turn (a UR5's +-2 pi) is then moved by whole
+turns to the equivalent value nearest the start within its limits (:func:`~armswarm.refine.nearest_turns`:
+the same placement of the arm, so the same pose and clearance), for every answer and candidate the
+path may go to; the preferred answer is chosen on those values. A goal beyond the reach gets one
+local solve, the closest configuration, and no search. Without an answer, the closest collision-free
+configuration seen is returned.
 
 ``strategy="swarm"`` (and ``swarm_tol="tol"``, the paper's setting) runs the swarm first, coarse to
 fine: the swarm runs until its best cost is at most the problem's hand-over cost; the polish then
@@ -49,11 +53,13 @@ from .refine import (
     DISTINCT_RAD,
     distinct_members,
     goal_errors,
+    nearest_turns,
     polish,
     polish_runners_up,
     solve_batch,
     solve_local,
 )
+from .settings import MANIFOLD_POP_SIZE
 
 Repair = Callable[[np.ndarray, np.random.Generator], np.ndarray]
 
@@ -69,9 +75,8 @@ LATE_SEEDS = 1024
 # One round of the last stage: this many swarm iterations, then this many uniform seeds.
 ROUND_ITERATIONS = 100
 ROUND_SEEDS = 256
-# The swarm on the goal's self-motion manifold: members, and the Levenberg-Marquardt steps that bring
-# each member onto the goal before it is evaluated.
-MANIFOLD_POP_SIZE = 16
+# The swarm on the goal's self-motion manifold: members (MANIFOLD_POP_SIZE, from armswarm.settings), and
+# the Levenberg-Marquardt steps that bring each member onto the goal before it is evaluated.
 PROJECTION_STEPS = 4
 # Its members' cost counts the shortfall of clearance below this, per unit of reach (2 mm on a Panda).
 MANIFOLD_CLEARANCE_PER_REACH = 2e-3
@@ -146,12 +151,39 @@ class SearchResult:
 
 
 def search_goal_configuration(problem: Problem, seed: Any) -> SearchResult:
-    """Run the search of ``problem`` (module docstring), seeded by ``seed``."""
+    """Run the search of ``problem`` (module docstring), seeded by ``seed``. The time budget starts
+    once the compiled kernels are loaded (:func:`load_kernels`)."""
     budget = problem.settings.time_budget_s
+    if budget is not None:
+        load_kernels(problem)
     deadline = math.inf if budget is None else time.perf_counter() + budget
     if problem.settings.local_first:
         return _local_first(problem, as_generator(seed), deadline)
     return _swarm_first(problem, seed, deadline)
+
+
+_WARM: set[tuple[bool, bool]] = set()
+
+
+def load_kernels(problem: Problem) -> None:
+    """Call, once per process (and kind of world and goal), each compiled kernel the search calls, on
+    the start alone: numba loads a kernel from its cache on its first call in a process (about half a
+    second for all of them), which would otherwise be taken from the first plan's time budget (a first
+    plan in a fresh process or worker would run out of time where the second does not). Nothing it
+    computes is kept."""
+    world, goal = problem.search, problem.goal
+    key = (world.fast is not None, goal.is_pose)
+    if key in _WARM:
+        return
+    q = problem.start[None]
+    solve_local(world.robot, goal, problem.start, max_steps=1)
+    solve_batch(world.robot, goal, q, max_steps=1, accept=lambda X: None, world=world)
+    world.in_collision_fast_first(q)
+    world.collides(problem.start)
+    if world.fast is not None:
+        world.proven_free(q)
+        ManifoldObjective(world, goal, MANIFOLD_CLEARANCE_PER_REACH * world.robot.reach)(q)
+    _WARM.add(key)
 
 
 def _collision_weight(problem: Problem) -> float:
@@ -188,6 +220,7 @@ def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) ->
     if cost <= converged and not world.collides(q):
         return _finish(problem, q, "start", tally, rng, converged)
     if problem.beyond_reach:  # no configuration can do better than the stretched arm a local solve finds
+        q = nearest_turns(robot, q, problem.start)
         return SearchResult(q, "", not world.collides(q), False, _collision_weight(problem), local_solves=1,
                             evaluations=tally.evaluations)
     nearest = _nearest_free_samples(problem, NEAR_SEEDS)  # the local solves' first seeds and the swarm's
@@ -299,7 +332,7 @@ def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _
     if pick is None:
         return None
     found = _finish(problem, X[pick], found_by, tally, rng, converged)
-    found.others = free_found
+    found.others = [_nearest_turns(problem, q) for q in free_found]
     return found
 
 
@@ -364,9 +397,10 @@ def _unfinished(problem: Problem, tally: _Tally, result: OptimizeResult | None, 
     world, goal = problem.search, problem.goal
     if tally.closest_free is not None:
         q = tally.closest_free[0]
-        q = polish(world, goal, q)[0] if problem.settings.polish else q
+        q = _nearest_turns(problem, polish(world, goal, q)[0] if problem.settings.polish else q)
     else:
         q = tally.closest[0] if tally.closest is not None else problem.start
+        q = nearest_turns(world.robot, q, problem.start)
     return SearchResult(q, "", tally.closest_free is not None, False, _collision_weight(problem), swarm=result,
                         q_swarm=None if result is None else np.asarray(result.x), local_solves=tally.solves,
                         iterations=tally.iterations, evaluations=tally.evaluations, stopped_by_budget=out_of_time,
@@ -382,17 +416,29 @@ def _more_goal_configurations(problem: Problem, rng: np.random.Generator, conver
                               target=converged, max_steps=SEED_STEPS)
     on_goal = X[costs <= converged]
     free = on_goal[~world.in_collision_fast_first(on_goal)] if len(on_goal) else on_goal
-    return list(free[_preferred_order(problem, free)]) if len(free) else []
+    return [_nearest_turns(problem, q) for q in free[_preferred_order(problem, free)]] if len(free) else []
 
 
 def _preferred_order(problem: Problem, free: np.ndarray) -> np.ndarray:
-    """Indices of collision-free goal configurations, the preferred first: nearest the start, or the
+    """Indices of collision-free goal configurations, the preferred first: nearest the start (each at the
+    equivalent of its full-turn joints nearest the start, :func:`~armswarm.refine.nearest_turns`), or the
     most clearance (``prefer``)."""
     if len(free) == 1:
         return np.zeros(1, dtype=np.intp)
     if problem.settings.prefer == "clearance":
         return np.argsort(-problem.search.clearance(free), kind="stable")
-    return np.argsort(np.linalg.norm(free - problem.start, axis=1), kind="stable")
+    near = nearest_turns(problem.search.robot, free, problem.start)
+    return np.argsort(np.linalg.norm(near - problem.start, axis=1), kind="stable")
+
+
+def _nearest_turns(problem: Problem, q: np.ndarray) -> np.ndarray:
+    """``q`` with its full-turn joints at the equivalent values nearest the start within the limits
+    (:func:`~armswarm.refine.nearest_turns`), kept only when it is free there too (the same placement:
+    it is, unless rounding moves a contact)."""
+    near = nearest_turns(problem.search.robot, q, problem.start)
+    if np.array_equal(near, q) or problem.search.collides(near):
+        return q
+    return near
 
 
 def _finish(problem: Problem, q: np.ndarray, found_by: str, tally: _Tally, rng: np.random.Generator,
@@ -400,7 +446,8 @@ def _finish(problem: Problem, q: np.ndarray, found_by: str, tally: _Tally, rng: 
     """A collision-free configuration on the goal, polished (it stays free); should a path find no way
     to it, more goal configurations come from another batch of local solves (``spares``)."""
     q_fine = polish(problem.search, problem.goal, q)[0] if problem.settings.polish else q
-    found = SearchResult(q_fine, found_by, True, not np.array_equal(q_fine, q), _collision_weight(problem),
+    polished = not np.array_equal(q_fine, q)
+    found = SearchResult(_nearest_turns(problem, q_fine), found_by, True, polished, _collision_weight(problem),
                          local_solves=tally.solves, evaluations=tally.evaluations)
     found.spares = lambda: _more_goal_configurations(problem, rng, converged)
     return found
@@ -457,8 +504,15 @@ def _swarm_first(problem: Problem, seed: Any, deadline: float, x0: np.ndarray | 
 
     def spares() -> list[np.ndarray]:  # free members farther from the goal: only when a path needs them
         free = np.nextafter(objective.collision_weight, 0)
-        return [m for m in distinct_members(q, result.population, result.population_fun, free)
-                if all(np.linalg.norm(m - o) > DISTINCT_RAD for o in others)]
+        return [_nearest_turns(problem, m) for m in distinct_members(q_raw, result.population, result.population_fun,
+                                                                     free)
+                if all(np.linalg.norm(m - o) > DISTINCT_RAD for o in others_raw)]
+
+    q_raw, others_raw = q, others
+    if found_free:
+        q, others = _nearest_turns(problem, q), [_nearest_turns(problem, o) for o in others]
+    else:
+        q = nearest_turns(world.robot, q, problem.start)
 
     return SearchResult(q, "swarm" if met else "", bool(found_free), polished, float(objective.collision_weight),
                         swarm=result, q_swarm=q_best, iterations=int(result.n_iter), evaluations=int(result.n_evals),

@@ -6,6 +6,15 @@ Every option of ``plan()`` is a field here or in its swarm part (:class:`~armswa
 refuses an unknown name with :class:`~armswarm.UnknownChoiceError` listing the valid ones, and checks
 every value once, before anything runs. The problem itself (robot, goal, obstacles, start, seed) is not
 part of it, so one settings value serves a whole sweep or batch.
+
+Naming ``method`` (``from_options(method="de")``, ``plan(..., method="de")``, ``--method de``) runs that
+optimiser's swarm first (``strategy="swarm"``, the paper's pipeline) unless ``strategy`` is named in the
+same call; without it, the default pipeline (``strategy="auto"``) runs local solves first.
+
+Values are also checked against each other: :meth:`PlanSettings.ignored_options` lists every option
+whose value has no effect in the pipeline these settings run (``penalty`` when local solves go first,
+``path_max_iter`` with OMPL, path options with ``path=False``, ...), and ``plan()``, ``run_sweep``,
+``run_batch`` and ``solve_many`` warn about each with :class:`~armswarm.errors.OptionIgnoredWarning`.
 """
 
 from __future__ import annotations
@@ -13,11 +22,12 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
 from . import checks
-from .errors import InvalidInputError, UnknownChoiceError
+from .errors import InvalidInputError, OptionIgnoredWarning, UnknownChoiceError
 from .optim import SolverOptions
 from .path.ompl_backend import planner_name
 from .path.timing import TIMINGS
@@ -29,6 +39,9 @@ SEARCH_GEOMETRIES = ("auto", "exact", "convex")
 HANDOVER_MODES = ("auto", "tol")
 # The seed paper's singularity band (sect. 3): a joint inside (-2.5 deg, 2.5 deg) is re-randomised.
 PAPER_SINGULARITY_BAND_DEG = 2.5
+# The default pipeline's swarm on the goal's self-motion manifold has at most this many members
+# (:data:`armswarm.search.MANIFOLD_POP_SIZE`): each member costs a batch of local-solver steps.
+MANIFOLD_POP_SIZE = 16
 
 
 @dataclass(frozen=True)
@@ -40,6 +53,8 @@ class PlanSettings:
         strategy: ``"auto"``: local solves from the start and from seeds first, the swarm when they
             fail; ``"swarm"``: the swarm first, then the polish (the paper's pipeline). With
             ``swarm_tol="tol"`` (the swarm alone meets the tolerance) ``"auto"`` means ``"swarm"``.
+            Naming ``method`` in :meth:`from_options` / :meth:`replace` (without ``strategy``) sets
+            ``"swarm"``: the optimiser named is the one that searches.
         time_budget_s: wall time the goal-configuration search may take [s] (None: no bound but
             the swarm's ``max_iter``).
         prefer: which verified goal configuration to keep when several are found: ``"start"`` (the
@@ -134,6 +149,55 @@ class PlanSettings:
         """The swarm's method (``swarm.method``)."""
         return self.swarm.method
 
+    def ignored_options(self) -> list[tuple[str, str]]:
+        """``(option, why)`` for every option whose value has no effect in the pipeline these settings run
+        (values other than the default only: a default cannot tell whether it was asked for); ``why``
+        names the option and says when it would apply. ``plan()`` warns about each
+        (:class:`~armswarm.errors.OptionIgnoredWarning`)."""
+        out: list[tuple[str, str]] = []
+        default, swarm = _DEFAULTS, self.swarm
+        if self.local_first:
+            swarm_first = "name a method (method='pso-c', --method pso-c) or set strategy='swarm'"
+            applies = f"it applies when the swarm goes first: {swarm_first}"
+            if self.penalty != default.penalty:
+                out.append(("penalty", f"penalty={self.penalty!r} has no effect with strategy='auto' (local solves "
+                                       "first; its swarm on the goal's self-motion manifold has its own penetration "
+                                       f"cost); {applies}"))
+            if not isinstance(self.swarm_tol, str):
+                out.append(("swarm_tol", f"swarm_tol={self.swarm_tol:g} has no effect with strategy='auto' (no "
+                                         f"hand-over from the swarm to the polish there); {applies}"))
+            if swarm.pop_size > MANIFOLD_POP_SIZE and swarm.pop_size != default.swarm.pop_size:
+                out.append(("pop_size", f"pop_size={swarm.pop_size} is capped at {MANIFOLD_POP_SIZE} with "
+                                        "strategy='auto' (each member of its manifold swarm costs a batch of local "
+                                        f"solves); the whole population searches when the swarm goes first: "
+                                        f"{swarm_first}"))
+        elif self.prefer != default.prefer:
+            out.append(("prefer", f"prefer={self.prefer!r} has no effect when the swarm goes first (a named method, "
+                                  "strategy='swarm' or swarm_tol='tol': the swarm's best is the answer); it applies "
+                                  "to the default pipeline's local solves (leave method and strategy unset)"))
+        if not self.path:
+            for name in ("path_planner", "path_max_iter", "path_time_budget_s", "timing", "velocity_scale",
+                         "acceleration_scale"):
+                if getattr(self, name) != getattr(default, name):
+                    out.append((name, f"{name}={getattr(self, name)!r} has no effect with path=False (no path is "
+                                      "planned); it applies with path=True"))
+        elif self.path_planner.startswith("ompl:") and self.path_max_iter != default.path_max_iter:
+            out.append(("path_max_iter", f"path_max_iter={self.path_max_iter} has no effect with path_planner="
+                                         f"{self.path_planner!r} (OMPL plans until path_time_budget_s="
+                                         f"{self.path_time_budget_s:g} s); it applies to path_planner='armswarm'"))
+        restart = swarm.restart_after
+        if restart is not None and restart != default.swarm.restart_after and restart >= swarm.max_iter:
+            out.append(("restart_after", f"restart_after={restart} has no effect with max_iter={swarm.max_iter}: "
+                                         "the swarm stops before that many stalled iterations; it applies with "
+                                         "max_iter > restart_after"))
+        return out
+
+    def warn_ignored(self, stacklevel: int = 2, extra: list[tuple[str, str]] | None = None) -> None:
+        """Warn (:class:`~armswarm.errors.OptionIgnoredWarning`) about each of :meth:`ignored_options`
+        and ``extra``; ``stacklevel`` as for :func:`warnings.warn`, counted from the caller."""
+        for _, why in [*self.ignored_options(), *(extra or [])]:
+            warnings.warn(why, OptionIgnoredWarning, stacklevel=stacklevel + 1)
+
     @property
     def local_first(self) -> bool:
         """True when local solves run before the swarm (``strategy="auto"``, unless ``swarm_tol="tol"``)."""
@@ -164,7 +228,8 @@ class PlanSettings:
         return settings.replace(**options) if options else settings
 
     def replace(self, **options: Any) -> PlanSettings:
-        """A copy with some options changed, swarm options included (checked again)."""
+        """A copy with some options changed, swarm options included (checked again). Naming ``method``
+        without ``strategy`` selects ``strategy="swarm"``: the named optimiser searches."""
         if "repair" in options:
             raise InvalidInputError("repair is set by plan() (singularity_band_deg); pass singularity_band_deg "
                                     "instead")
@@ -174,6 +239,8 @@ class PlanSettings:
                 raise UnknownChoiceError("plan() option", name, self.names())
         swarm = {k: v for k, v in options.items() if k in SolverOptions.names()}
         mine = {k: v for k, v in options.items() if k not in swarm}
+        if "method" in options and "strategy" not in options:
+            mine["strategy"] = "swarm"
         if swarm:
             mine["swarm"] = mine.get("swarm", self.swarm).replace(**swarm)
         return dataclasses.replace(self, **mine)
@@ -190,6 +257,25 @@ class PlanSettings:
                 value = value is not None
             out[name] = value
         return out
+
+
+_DEFAULTS = PlanSettings()
+
+
+def check_against_goal(settings: PlanSettings, swarm_target: float, is_pose: bool) -> list[tuple[str, str]]:
+    """The checks of ``settings`` that need the goal (its swarm target cost ``tol + rotation weight x
+    rot_tol``, and whether it is a pose): raises :class:`~armswarm.InvalidInputError` for values that
+    contradict each other there; returns the options (with why) that have no effect on this goal."""
+    mode = settings.swarm_tol
+    if not settings.polish and not isinstance(mode, str) and mode > swarm_target and not settings.local_first:
+        raise InvalidInputError(
+            f"swarm_tol={mode:g} with polish=False: the swarm would stop at goal cost {mode:g} and no polish would "
+            f"finish, but the goal asks for {swarm_target:.4g} (its tolerances); give swarm_tol <= {swarm_target:.4g}, "
+            "swarm_tol='tol', or keep the polish")
+    if not is_pose and settings.rot_tol is not None:
+        return [("rot_tol", f"rot_tol={settings.rot_tol:g} has no effect on a position goal; it applies to a pose "
+                            "goal (a 4x4 matrix, pin.SE3, --quat or --rpy)")]
+    return []
 
 
 @functools.lru_cache(maxsize=64)

@@ -24,10 +24,12 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import itertools
 import math
 import os
 import time
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +38,7 @@ from typing import Any, get_type_hints
 import numpy as np
 
 from . import checks
-from .errors import InvalidInputError, UnknownChoiceError
+from .errors import InvalidInputError, OptionIgnoredWarning, UnknownChoiceError
 from .executor import Executor, Shared, task_seed
 from .optim.params import PARAM_TYPES, check_method, resolve_params
 from .planner import plan
@@ -202,7 +204,9 @@ def run_sweep_task(task: SweepTask) -> SweepRow:
     """Run one task (module-level, so worker processes can import it)."""
     p = task.problem.value
     params = dict(task.params)
-    row = plan(p.robot, p.goal, p.scene, seed=task.seed, settings=p.settings, params=params).row()
+    with warnings.catch_warnings():  # run_sweep warned once already, not once per run
+        warnings.simplefilter("ignore", OptionIgnoredWarning)
+        row = plan(p.robot, p.goal, p.scene, seed=task.seed, settings=p.settings, params=params).row()
     return SweepRow(p.settings.method, task.point, params, task.run, task.seed, *(row[k] for k in _RESULT_FIELDS))
 
 
@@ -286,8 +290,19 @@ class SweepResult:
         return markdown_table(head, rows, left=0)
 
     def write_csv(self, path: str | os.PathLike) -> Path:
-        """Write every row (see the module docstring); replaces ``path`` atomically. Returns the path."""
+        """Write every row (see the module docstring); replaces ``path`` atomically. Returns the path.
+
+        ``"-"`` (or ``/dev/stdout``) writes to the standard output, and a device or named pipe
+        (``/dev/null``) is written as it is, never replaced (:func:`armswarm.checks.stream_kind`)."""
         path = Path(path)
+        kind = checks.stream_kind(path)
+        if kind is not None:
+            text = io.StringIO()
+            writer = csv.DictWriter(text, fieldnames=self.columns, lineterminator="\n")
+            writer.writeheader()
+            writer.writerows(row.record() for row in self.rows)
+            _write_stream(path, kind, text.getvalue().encode("utf-8"))
+            return path
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".part")
         with tmp.open("w", newline="", encoding="utf-8") as fh:
@@ -361,6 +376,7 @@ def run_sweep(
     goal_xyz = check_position(goal)
     base = PlanSettings(swarm_tol="tol", time_budget_s=None) if settings is None else settings
     settings = PlanSettings.from_options(base, **options, method=method, path=False)
+    settings.warn_ignored(stacklevel=2)
 
     points, skipped = valid_points(method, checked, skip_invalid=skip_invalid)
     problem = Shared(SweepProblem(robot, as_scene(scene), goal_xyz, settings))
@@ -408,8 +424,23 @@ def plot_sweep(result: SweepResult, path: str | os.PathLike) -> Path:
         fig = _line(Figure(figsize=(7, 4.2)), result, swept[0] if swept else None)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    kind = checks.stream_kind(path)
+    if kind is not None:  # the standard output, /dev/null, a pipe: PNG bytes, written as they are
+        png = io.BytesIO()
+        fig.savefig(png, dpi=110, format="png")
+        _write_stream(path, kind, png.getvalue())
+    else:
+        fig.savefig(path, dpi=110)
     return path
+
+
+def _write_stream(path: Path, kind: str, data: bytes) -> None:
+    """``data`` to the standard output (``kind == "stdout"``) or to the stream at ``path``, as it is."""
+    if kind == "stdout":
+        checks.write_stdout(data)
+    else:
+        with open(path, "wb") as fh:
+            fh.write(data)
 
 
 def _pooled(result: SweepResult, key: tuple[str, ...]) -> dict[tuple[float, ...], list[SweepRow]]:

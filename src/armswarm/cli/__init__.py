@@ -11,9 +11,10 @@ import argparse
 import json
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
-from ..errors import ArmswarmError
+from ..errors import ArmswarmError, ArmswarmWarning, closest
 from . import bench, robots, scale
 from . import plan as plan_command
 from .common import EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
@@ -68,15 +69,58 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
     except _UsageError as exc:
-        _report(f"{exc.prog}: error: {exc} (see {exc.prog} --help)", as_json=as_json, kind="UsageError")
+        prog, hint = _suggestion(parser, argv, exc)
+        _report(f"{prog}: error: {exc}{hint} (see {prog} --help)", as_json=as_json, kind="UsageError")
         raise SystemExit(EXIT_BAD_INPUT) from None
     try:
-        return args.func(args)
+        with warnings.catch_warnings():  # restores the hook afterwards (main() also runs inside tests)
+            warnings.showwarning = _show_warning
+            return args.func(args)
     except ArmswarmError as exc:
         _report(str(exc), as_json=getattr(args, "json", False), kind=type(exc).__name__)
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         return _reader_went_away()
+    except KeyboardInterrupt:  # Ctrl-C: a line, not a traceback (batch says how to resume)
+        print("\narmswarm: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as exc:  # the system refused an output or input while the work ran (a full disk, /dev/full)
+        where = f"{exc.filename}: " if exc.filename else ""
+        _report(f"{where}{exc.strerror or exc}", as_json=getattr(args, "json", False), kind=type(exc).__name__)
+        return EXIT_BAD_INPUT
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
+    """armswarm's warnings as one line on stderr (``armswarm: warning: ...``), others as Python shows them."""
+    if issubclass(category, ArmswarmWarning):
+        print(f"armswarm: warning: {message}", file=sys.stderr)
+    else:
+        _PYTHON_SHOW_WARNING(message, category, filename, lineno, file, line)
+
+
+_PYTHON_SHOW_WARNING = warnings.showwarning
+
+
+def _suggestion(parser: argparse.ArgumentParser, argv: Sequence[str], exc: _UsageError) -> tuple[str, str]:
+    """(the prog of the sub-command the arguments name, " (did you mean --seed?)" for an unrecognised
+    option close to one of its options, else "")."""
+    here = parser
+    for token in argv:  # down the sub-commands named (plan, bench ik, ...)
+        subs = [a for a in here._actions if isinstance(a, argparse._SubParsersAction)]
+        if subs and token in subs[0].choices:
+            here = subs[0].choices[token]
+    prog = here.prog if here is not parser else exc.prog
+    text = str(exc)
+    if not text.startswith("unrecognized arguments:"):
+        return prog, ""
+    options = [o for a in here._actions for o in a.option_strings if o.startswith("--")]
+    hints = []
+    for token in text.split(":", 1)[1].split():
+        name = token.split("=", 1)[0]
+        match = closest(name, options) if name.startswith("-") else None
+        if match is not None:
+            hints.append(f"{name}: did you mean {match}?")
+    return prog, f" ({'; '.join(hints)})" if hints else ""
 
 
 def _reader_went_away() -> int:

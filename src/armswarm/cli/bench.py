@@ -18,9 +18,28 @@ from ..optim import METHODS
 from .common import EXIT_OK, add_output_args, json_ready, positive_int, seed_int, show_progress
 
 
+def output_folder(path: str) -> Path:
+    """``--out`` of a benchmark: a folder, made now and checked writable, before the work (never ``-``, a
+    file or a device such as /dev/null)."""
+    if path == "-":
+        raise InvalidInputError("--out -: a benchmark writes several files (CSV, Markdown, PNG); give a folder")
+    out_dir = Path(path)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InvalidInputError(f"--out {out_dir} is {'a file' if out_dir.is_file() else 'not a folder'}; a "
+                                "benchmark writes several files there: give a folder")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInputError(f"--out {out_dir} cannot be created: {exc.strerror or exc}") from None
+    if not os.access(out_dir, os.W_OK):
+        raise InvalidInputError(f"--out {out_dir} cannot be written (permission denied)")
+    return out_dir
+
+
 def run_paper(args: argparse.Namespace) -> int:
     from ..bench import paper
 
+    output_folder(args.out)  # before the work: a folder that cannot be made fails now, not after the run
     progress = show_progress(args)
     rows = paper.run(runs=args.runs, seed=args.seed, methods=args.methods, peer=not args.no_peer, progress=progress)
     paths = paper.write_outputs(rows, args.out)
@@ -41,6 +60,7 @@ def run_paper(args: argparse.Namespace) -> int:
 def run_ik(args: argparse.Namespace) -> int:
     from ..bench import ik
 
+    output_folder(args.out)
     systems = ik.available_systems(args.systems)
     rows = ik.run(args.robot, args.families, args.targets, args.mode, args.tol, args.rot_tol, systems, args.seed,
                   variants=args.variants, cache_dir=Path(args.out) / "targets", progress=show_progress(args))
@@ -75,15 +95,7 @@ def comma_list(choices: tuple[str, ...], what: str, aliases: dict[str, str] | No
 def run_mbm(args: argparse.Namespace) -> int:
     from ..bench import mbm
 
-    out_dir = Path(args.out)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InvalidInputError(f"--out {out_dir} is a file; give a folder")
-    try:  # before the work: a folder that cannot be made fails now, not after the run
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InvalidInputError(f"--out {out_dir} cannot be created: {exc.strerror or exc}") from None
-    if not os.access(out_dir, os.W_OK):
-        raise InvalidInputError(f"--out {out_dir} cannot be written (permission denied)")
+    out_dir = output_folder(args.out)
     problems = mbm.load_problems(args.problems, args.scenarios, args.per_scenario)
     left_out: dict[str, str] = {}
     rows = mbm.run(problems, args.systems, seed=args.seed, progress=show_progress(args), left_out=left_out)

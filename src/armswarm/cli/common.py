@@ -83,15 +83,22 @@ def time_budget_arg(text: str) -> float | None:
 
 
 def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, swarm_tol_default: str,
-                     swarm_tol_help: str, time_budget_default: float | None) -> None:
-    """The arguments of a planning problem and its settings, shared by ``plan``, ``sweep`` and ``batch``."""
+                     swarm_tol_help: str, time_budget_default: float | None, method_default: str | None = None) -> None:
+    """The arguments of a planning problem and its settings, shared by ``plan``, ``sweep`` and ``batch``.
+    ``method_default`` None: without ``--method`` the default pipeline runs (local solves first)."""
     p.add_argument("--robot", default="planar5", help=f"named robot ({', '.join(robot_names())}) or a URDF path")
     p.add_argument("--tip", help="tip frame (default: the last link of the chain)")
     p.add_argument("--package-dir", action="append", default=[], help="folder for package:// mesh paths (repeatable)")
     p.add_argument("--srdf", default=None, metavar="FILE",
                    help="SRDF of the robot: its disabled collision pairs and named states (group_state)")
     p.add_argument("--scene", default="free", help=f"named scene ({', '.join(scene_names())}) or a .toml/.json file")
-    p.add_argument("--method", default="pso-c", choices=METHODS)
+    if method_default is None:
+        method_help = ("the optimiser whose swarm searches first (the paper's pipeline; the summary's iterations are "
+                       "its loop count); default: local solves first, a PSO-C swarm on the goal's self-motion "
+                       "manifold when they fail")
+    else:
+        method_help = f"the optimiser (default {method_default})"
+    p.add_argument("--method", default=method_default, choices=METHODS, help=method_help)
     seed_help = ("the run's seed (>= 0); each task's seed is derived from it and the task's identity"
                  if seed_default is not None else "seed (default: fresh randomness)")
     p.add_argument("--seed", type=seed_int, default=seed_default, help=seed_help)
@@ -101,9 +108,10 @@ def add_problem_args(p: argparse.ArgumentParser, *, seed_default: int | None, sw
     p.add_argument("--no-polish", action="store_true", help="report the swarm's answer without local polish")
     p.add_argument("--swarm-tol", type=swarm_tol_arg, default=swarm_tol_default, metavar="auto|tol|COST",
                    help=swarm_tol_help)
-    p.add_argument("--strategy", default="auto", choices=STRATEGIES,
-                   help="auto (default): local solves from the start and from seeds first, the swarm when they "
-                        "fail; swarm: the swarm first, then the polish (the paper's pipeline)")
+    p.add_argument("--strategy", default=None, choices=STRATEGIES,
+                   help="auto (the default without --method): local solves from the start and from seeds first, the "
+                        "swarm when they fail; swarm (the default with --method): the swarm first, then the polish "
+                        "(the paper's pipeline)")
     p.add_argument("--prefer", default="start", choices=PREFERENCES,
                    help="which goal configuration to keep: the nearest the start (default) or the most clearance")
     budget = "none" if time_budget_default is None else f"{time_budget_default:g}"
@@ -148,7 +156,10 @@ def show_progress(args: argparse.Namespace) -> bool | str:
 
 def output_path(path: str, what: str) -> Path:
     """An output file named on the command line, checked before the work: not a folder, in a folder
-    that exists and can be written."""
+    that exists and can be written; not the standard output (``-``, ``/dev/stdout``: the summary goes
+    there); a stream such as ``/dev/null`` or a named pipe is written as it is."""
+    if checks.stream_kind(path) == "stdout":
+        raise InvalidInputError(f"{what} {path} is the standard output, where the summary goes; give a file name")
     out = Path(path)
     if out.is_dir():
         raise InvalidInputError(f"{what} {out} is a folder; give a file name")
@@ -170,7 +181,8 @@ def add_orientation_args(p: argparse.ArgumentParser) -> None:
     """``--quat W X Y Z`` or ``--rpy R P Y``: the orientation of a pose goal (with ``--goal X Y Z``)."""
     group = p.add_mutually_exclusive_group()
     group.add_argument("--quat", type=float, nargs=4, default=None, metavar=("W", "X", "Y", "Z"),
-                       help="goal orientation as a unit quaternion, scalar first (w x y z), world frame")
+                       help="goal orientation as a unit quaternion, scalar first (w x y z), world frame; a norm "
+                            "within 1e-3 of 1 (0.7071 0 0.7071 0) is normalised, with a note")
     group.add_argument("--rpy", type=float, nargs=3, default=None, metavar=("R", "P", "Y"),
                        help="goal orientation as roll pitch yaw in rad, about the fixed x, y, z axes in that order "
                             "(as in URDF: R = Rz(yaw) Ry(pitch) Rx(roll))")
@@ -182,6 +194,11 @@ def goal_from_args(args: argparse.Namespace) -> Any:
         return args.goal
     if len(args.goal) != 3:
         raise InvalidInputError(f"a pose goal (--quat or --rpy) needs --goal X Y Z, got {len(args.goal)} values")
+    if args.quat is not None:
+        unit, norm = checks.unit_quaternion(args.quat, "--quat W X Y Z")
+        if abs(norm - 1.0) > 1e-12:
+            print(f"armswarm: note: --quat {' '.join(f'{v:g}' for v in args.quat)} has norm {norm:.6g}; normalised "
+                  f"to {' '.join(f'{v:.6g}' for v in unit)}", file=sys.stderr)
     return pose_matrix(args.goal, quat=args.quat, rpy=args.rpy)
 
 
@@ -197,10 +214,12 @@ def start_from_args(values: list[str] | None) -> str | list[float] | None:
 def settings_from_args(args: argparse.Namespace, **overrides: Any) -> PlanSettings:
     """The :class:`~armswarm.settings.PlanSettings` the problem arguments ask for (unset ones keep
     their defaults), with ``overrides`` on top."""
-    options: dict[str, Any] = {"method": args.method, "tol": args.tol, "rot_tol": args.rot_tol,
+    options: dict[str, Any] = {"tol": args.tol, "rot_tol": args.rot_tol,
                                "penalty": args.penalty, "polish": not args.no_polish, "swarm_tol": args.swarm_tol,
-                               "strategy": args.strategy, "prefer": args.prefer, "time_budget_s": args.time_budget}
-    options.update({k: v for k, v in (("pop_size", args.pop_size), ("max_iter", args.max_iter)) if v is not None})
+                               "prefer": args.prefer, "time_budget_s": args.time_budget}
+    named = (("method", args.method), ("strategy", args.strategy), ("pop_size", args.pop_size),
+             ("max_iter", args.max_iter))  # a --method alone selects the swarm's pipeline (PlanSettings.replace)
+    options.update({k: v for k, v in named if v is not None})
     options.update(overrides)
     return PlanSettings.from_options(**options)
 

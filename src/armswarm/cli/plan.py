@@ -6,6 +6,7 @@ import argparse
 import json
 
 from ..checks import html_path
+from ..errors import InvalidInputError
 from ..goal import JointGoal
 from ..path.timing import TIMINGS, write_trajectory_csv
 from ..planner import plan
@@ -27,6 +28,7 @@ from .common import (
 
 # Why a number of a plan can be infinite (printed as null with --json, since JSON has no infinity).
 _NULL_REASONS = {"clearance": "infinite: there is no obstacle and no self-collision pair to measure against",
+                 "fixed_clearance": "infinite: no link is fixed to the world, or there is no obstacle",
                  "swarm_error": "infinite: the swarm did not run (a local solve found the goal first) or found nothing"}
 
 
@@ -34,6 +36,9 @@ def run(args: argparse.Namespace) -> int:
     if args.html:
         args.html = output_path(html_path(args.html, "--html"), "--html")  # before the work, not after it
     if args.trajectory_csv:
+        if args.no_path:
+            raise InvalidInputError("--trajectory-csv writes the timed path, and --no-path plans none; drop one of "
+                                    "them")
         args.trajectory_csv = output_path(args.trajectory_csv, "--trajectory-csv")
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
@@ -47,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
     html = result.save_html(args.html, swarm=not args.no_swarm) if args.html else None
     if args.json:
         data = {**result.to_dict(), "html": None if html is None else str(html)}
-        data.update(clearance=float(result.clearance), swarm_error=float(result.swarm_error))  # reasons below
+        data.update(clearance=float(result.clearance), fixed_clearance=float(result.fixed_clearance),
+                    swarm_error=float(result.swarm_error))  # reasons below
         print(json.dumps(json_ready(data, _NULL_REASONS), allow_nan=False))
     else:
         print(result.summary())

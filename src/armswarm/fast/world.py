@@ -164,10 +164,15 @@ class FastWorld:
         Q = np.ascontiguousarray(np.atleast_2d(np.asarray(Q, dtype=float)))
         if self.blocked:
             return np.full(len(Q), -np.inf)
+        return np.minimum(self.moving_clearance(Q), self.fixed_clearance)
+
+    def moving_clearance(self, Q: np.ndarray) -> np.ndarray:
+        """(S, nq) -> (S,) :meth:`hull_clearance` of the links that move only (to the obstacles, less the
+        padding, and to each other); inf for a robot with nothing that moves and can touch."""
+        Q = np.ascontiguousarray(np.atleast_2d(np.asarray(Q, dtype=float)))
         if self.n_components == 0:
-            return np.full(len(Q), self.fixed_clearance)
-        lower = kernels.clearances(Q, self._arm, self.obs, np.inf, self.padding, np.inf).min(axis=1)
-        return np.minimum(lower, self.fixed_clearance)
+            return np.full(len(Q), np.inf)
+        return kernels.clearances(Q, self._arm, self.obs, np.inf, self.padding, np.inf).min(axis=1)
 
     def free(self, Q: np.ndarray) -> np.ndarray:
         """(S, nq) -> (S,) True where the fast model proves the configuration collision-free (each

@@ -10,6 +10,7 @@ animation is one track per joint.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import warnings
 from dataclasses import dataclass
@@ -23,7 +24,7 @@ import pinocchio as pin
 
 from ..errors import InvalidInputError
 from ..robot import Robot, as_robot
-from .shapes import TriMesh, as_trimesh_geometry, coal_mesh, color_int, load_mesh_file, phong, sphere_mesh
+from .shapes import TriMesh, as_trimesh_geometry, coal_mesh, color_int, load_mesh_file, phong, sphere_mesh, weld
 
 LINK_COLOR = 0x4C72B0
 JOINT_COLOR = 0x2B2D42
@@ -31,6 +32,8 @@ TIP_COLOR = 0xF2A900
 # Links thinner than this fraction of the reach are drawn this thick (radius).
 MIN_LINK_RADIUS_PER_REACH = 0.02
 _MESH_SUFFIXES = {".stl", ".obj", ".dae", ".ply", ".off", ".glb", ".gltf"}
+# max_faces: the vertex clustering starts with cells of this fraction of the reach, growing 1.5x a step.
+_FIRST_CELL_PER_REACH = 1.0 / 400
 
 
 @dataclass(frozen=True)
@@ -74,10 +77,14 @@ class ArmDrawing:
             None: visuals when the URDF has any, else collision shapes.
         color: colour of links drawn from collision shapes (and of visual meshes without one).
         min_radius: display radius of thin links (robot units); default 2 % of the reach.
+        max_faces: at most this many triangles in all (None: the meshes as they are): meshes are
+            simplified by vertex clustering (vertices within a cell merged; cells from reach / 400,
+            grown until the faces fit), for a light page (a notebook's inline view). ``cell`` is
+            the cell size used (0: none).
     """
 
     def __init__(self, robot: Robot, *, visuals: bool | None = None, color: Any = LINK_COLOR,
-                 min_radius: float | None = None):
+                 min_radius: float | None = None, max_faces: int | None = None):
         self.robot = robot = as_robot(robot)
         self.color = color_int(color)
         self.min_radius = MIN_LINK_RADIUS_PER_REACH * robot.reach if min_radius is None else float(min_radius)
@@ -92,7 +99,25 @@ class ArmDrawing:
                                         "use visuals=None or False to draw its collision shapes")
         self.source = "visual" if parts else "collision"
         self.parts: list[Part] = parts if parts else self._collision_parts()
+        self.cell = 0.0
+        if max_faces is not None:
+            self._simplify(int(max_faces))
         self.joints = sorted({p.joint for p in self.parts})
+
+    def _simplify(self, max_faces: int) -> None:
+        """Vertex clustering of the meshes (not of the primitives) until they hold at most ``max_faces``
+        triangles (see the class)."""
+        meshes = [i for i, p in enumerate(self.parts) if p.primitive is None]
+        if sum(len(self.parts[i].mesh[1]) for i in meshes) <= max_faces:
+            return
+        cell = _FIRST_CELL_PER_REACH * self.robot.reach
+        while True:
+            simpler = {i: weld(self.parts[i].mesh, tol=cell) for i in meshes}
+            if sum(len(m[1]) for m in simpler.values()) <= max_faces or cell > self.robot.reach:
+                break
+            cell *= 1.5
+        self.cell = cell
+        self.parts = [dataclasses.replace(p, mesh=simpler[i]) if i in simpler else p for i, p in enumerate(self.parts)]
 
     # ------------------------------------------------------------------ parts
     def _collision_parts(self) -> list[Part]:
@@ -141,7 +166,9 @@ class ArmDrawing:
             return None
         if visual.ngeoms == 0:
             return None
-        locked = (getattr(robot, "_init_args", None) or {}).get("locked_joints") or {}
+        locked = getattr(robot, "locked_joints", None)  # as given, or a gripper's fingers (Robot.locked_joints)
+        if locked is None:
+            locked = (getattr(robot, "_init_args", None) or {}).get("locked_joints") or {}
         if locked:
             q_ref = pin.neutral(model)
             ids = []

@@ -23,6 +23,10 @@ from .recorder import Recorder
 
 # Without a trajectory, the straight joint-space line from start to goal lasts this long (s).
 LINEAR_DURATION_S = 3.0
+# The notebook's inline view (plan_iframe) draws the robot's meshes simplified to at most this many
+# triangles: a Panda plan's inline page is then about 1.5 MB (0.85 MB of it meshcat's viewer) instead of
+# 4.3 MB with the full visual meshes (135,000 triangles). save_html keeps the meshes as they are.
+INLINE_MAX_FACES = 20_000
 
 
 def trajectory_of(plan: Any, *, duration: float = LINEAR_DURATION_S,
@@ -76,7 +80,8 @@ def plan_caption(plan: Any) -> tuple[str, list[str]]:
     robot = getattr(plan.robot, "name", "robot")
     scene = getattr(plan, "scene", None)
     scene_name = (scene.name or f"{len(scene)} obstacles") if scene is not None else "no obstacles"
-    title = f"{str(plan.method).upper()} · {robot} · {scene_name}"
+    method = str(plan.method)
+    title = f"{method.upper() if ':' not in method and ' ' not in method else method} · {robot} · {scene_name}"
     goal = ", ".join(f"{v:.4g}" for v in np.asarray(plan.goal, dtype=float))
     verdict = "success" if getattr(plan, "success", False) else f"failed ({getattr(plan, 'status', '?')})"
     rotation = ""
@@ -91,9 +96,10 @@ def plan_caption(plan: Any) -> tuple[str, list[str]]:
 
 
 def plan_recorder(plan: Any, *, swarm: bool = True, swarm_configs: Any = None, title: str | None = None,
-                  camera: Any = None) -> Recorder:
+                  camera: Any = None, max_faces: int | None = None) -> Recorder:
     """A :class:`Recorder` holding ``plan``'s scene, animation and caption (before writing); ``camera``
-    as in :func:`save_plan_html`."""
+    as in :func:`save_plan_html`; ``max_faces``: the robot's meshes simplified to at most that many
+    triangles (None: as they are)."""
     robot = getattr(plan, "robot", None)
     if not isinstance(robot, Robot):
         raise InvalidInputError("the plan has no robot attached (plan.robot is None); plans made by "
@@ -101,7 +107,7 @@ def plan_recorder(plan: Any, *, swarm: bool = True, swarm_configs: Any = None, t
     t, Q = trajectory_of(plan)
     head, lines = plan_caption(plan)
     rec = Recorder(title=title or head)
-    rec.add_robot(robot, Q[0], label="robot")
+    rec.add_robot(robot, Q[0], label="robot", max_faces=max_faces)
     if getattr(plan, "scene", None) is not None and len(plan.scene):
         rec.add_obstacles(plan.scene)
     rec.add_goal(plan.goal, rotation=getattr(plan, "goal_rotation", None))
@@ -157,9 +163,12 @@ def save_plan_html(plan: Any, path: str | Path, *, swarm: bool = True, swarm_con
                          camera=camera).write_html(path)
 
 
-def plan_iframe(plan: Any, *, swarm: bool = True, camera: Any = None, height_px: int = 480) -> str:
+def plan_iframe(plan: Any, *, swarm: bool = True, camera: Any = None, height_px: int = 480,
+                max_faces: int | None = INLINE_MAX_FACES) -> str:
     """``plan``'s page inline, for Jupyter: an ``<iframe srcdoc=...>`` holding the whole page, HTML-escaped
-    (the page stays self-contained and offline; its scripts run in the frame, not the notebook)."""
-    page = plan_recorder(plan, swarm=swarm, camera=camera).html()
+    (the page stays self-contained and offline; its scripts run in the frame, not the notebook). Each
+    displayed plan is stored in the notebook, so the robot's meshes are simplified to at most
+    ``max_faces`` triangles (:data:`INLINE_MAX_FACES`; None: as they are, as in ``save_html``)."""
+    page = plan_recorder(plan, swarm=swarm, camera=camera, max_faces=max_faces).html()
     return (f'<div><iframe srcdoc="{html_lib.escape(page, quote=True)}" style="width: 100%; '
             f'height: {int(height_px)}px; border: 0" sandbox="allow-scripts"></iframe></div>')

@@ -27,7 +27,7 @@ import meshcat.geometry as mg
 import numpy as np
 
 from .. import checks
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, OutputError
 from ..robot import Robot, as_robot
 from ..scene import Box, ObstacleLike, Prism, Scene, as_scene
 from .arm import LINK_COLOR, ArmDrawing
@@ -211,16 +211,18 @@ class Recorder:
 
     # ------------------------------------------------------------------ layers
     def add_robot(self, robot: Robot, q: Any = None, *, name: str = "robot", visuals: bool | None = None,
-                  color: Any = LINK_COLOR, opacity: float = 1.0, label: str | None = None) -> ArmDrawing:
+                  color: Any = LINK_COLOR, opacity: float = 1.0, label: str | None = None,
+                  max_faces: int | None = None) -> ArmDrawing:
         """Draw ``robot`` at configuration ``q`` (nq,) (default: zeros clipped to the limits).
 
-        Visual meshes from the URDF when it has them (``visuals=None``), else collision shapes.
+        Visual meshes from the URDF when it has them (``visuals=None``), else collision shapes;
+        ``max_faces``: simplified to at most that many triangles (:class:`~armswarm.viz.arm.ArmDrawing`).
         The camera frames what is drawn: this arm at ``q``, and wherever a trajectory takes it.
         """
         robot = as_robot(robot)
         name = self._claim(name)
         q = robot.clip(np.zeros(robot.nq)) if q is None else robot.as_batch(q, "q")[0][0]
-        drawing = ArmDrawing(robot, visuals=visuals, color=color)
+        drawing = ArmDrawing(robot, visuals=visuals, color=color, max_faces=max_faces)
         drawing.draw(self.root[name], q, opacity=opacity)
         rng = np.random.default_rng(0)
         sample = robot.lower + (robot.upper - robot.lower) * rng.random((WORKSPACE_SAMPLES, robot.nq))
@@ -531,8 +533,17 @@ class Recorder:
         path = checks.html_path(path)
         if path.is_dir():
             raise InvalidInputError(f"{path} is a folder; give a file name such as {path / 'scene.html'}")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(self.html(), encoding="utf-8")
+        page = self.html()
+        try:
+            if checks.stream_kind(path) == "stdout":  # /dev/stdout: through sys.stdout, at its position
+                checks.write_stdout(page.encode("utf-8"))
+            else:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(page, encoding="utf-8")
+        except BrokenPipeError:
+            raise
+        except OSError as exc:  # the disk (or /dev/full) refused it
+            raise OutputError(f"cannot write the page {path} ({exc.strerror or exc})") from None
         return path
 
 

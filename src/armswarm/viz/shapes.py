@@ -7,7 +7,9 @@ uint32)`` pairs, ready for ``meshcat.geometry.TriangularMeshGeometry``.
 
 from __future__ import annotations
 
+import functools
 import math
+import os
 import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -298,15 +300,37 @@ def load_mesh_file(path: str | Path, scale: Sequence[float] = (1.0, 1.0, 1.0)) -
     """Triangle meshes of a mesh file (STL, OBJ, DAE, ... via trimesh), grouped by colour.
 
     Returns a list of (mesh, 0xRRGGBB or None when the file gives no colour), vertices scaled by
-    ``scale`` and placed by the file's own scene graph. An unreadable file warns and returns [].
+    ``scale`` and placed by the file's own scene graph, read-only. An unreadable file warns and
+    returns []. A file is read once per process while it stays unchanged (a Panda's visual meshes take
+    about 2 s to parse: every page drawn of it would pay that again).
     """
+    file = Path(path)
+    try:
+        stamp = os.stat(file).st_mtime_ns
+    except OSError:
+        stamp = None
+    try:
+        return list(_load_mesh_file(str(file), tuple(float(v) for v in np.asarray(scale, dtype=float).reshape(3)),
+                                    stamp))
+    except _UnreadableMesh as exc:  # not cached: a file fixed later is read then
+        warnings.warn(f"cannot read mesh file {path}: {exc.__cause__}", stacklevel=2)
+        return []
+
+
+class _UnreadableMesh(Exception):
+    """trimesh could not read a mesh file (the cause is trimesh's exception)."""
+
+
+@functools.lru_cache(maxsize=256)
+def _load_mesh_file(path: str, scale: tuple[float, float, float], stamp: int | None
+                    ) -> tuple[tuple[TriMesh, int | None], ...]:
+    """:func:`load_mesh_file` of a file as it was at ``stamp`` (its modification time)."""
     import trimesh
 
     try:
         loaded = trimesh.load(str(path), process=False)
     except Exception as exc:  # trimesh raises many kinds (ValueError, KeyError, collada errors ...)
-        warnings.warn(f"cannot read mesh file {path}: {exc}", stacklevel=2)
-        return []
+        raise _UnreadableMesh() from exc
     items: list[tuple[Any, np.ndarray]] = []
     if isinstance(loaded, trimesh.Scene):
         for node in loaded.graph.nodes_geometry:
@@ -321,7 +345,13 @@ def load_mesh_file(path: str | Path, scale: Sequence[float] = (1.0, 1.0, 1.0)) -
             continue
         mesh = transform((np.asarray(geometry.vertices), np.asarray(geometry.faces)), matrix)
         groups.setdefault(_trimesh_color(geometry), []).append(((mesh[0] * s).astype(np.float32), mesh[1]))
-    return [(weld(merge(meshes)), color) for color, meshes in groups.items()]
+    out = []
+    for color, meshes in groups.items():
+        vertices, faces = weld(merge(meshes))
+        vertices.flags.writeable = False
+        faces.flags.writeable = False
+        out.append(((vertices, faces), color))
+    return tuple(out)
 
 
 def _trimesh_color(geometry: Any) -> int | None:
