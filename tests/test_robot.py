@@ -168,7 +168,7 @@ def test_tip_defaults_to_the_last_link_of_the_chain():
     assert aw.Robot.from_urdf(aw.robot_path("planar5"), tip="link3").fk(np.zeros(5))[0] == pytest.approx(20.0)
 
 
-def test_continuous_joints_get_minus_pi_to_pi_and_correct_fk():
+def test_continuous_joints_get_two_turns_and_correct_fk():
     urdf = """<robot name="c"><link name="base"/>
       <joint name="spin" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/></joint>
       <link name="arm"/>
@@ -176,11 +176,32 @@ def test_continuous_joints_get_minus_pi_to_pi_and_correct_fk():
         <axis xyz="1 0 0"/><limit lower="0" upper="0.5" effort="1" velocity="1"/></joint>
       <link name="hand"/></robot>"""
     robot = aw.Robot.from_urdf_string(urdf)
-    np.testing.assert_allclose(robot.lower, [-np.pi, 0.0])
-    np.testing.assert_allclose(robot.upper, [np.pi, 0.5])
-    q = np.array([2.0, 0.25])
-    np.testing.assert_allclose(robot.fk(q), [2.25 * math.cos(2.0), 2.25 * math.sin(2.0), 0.0], atol=1e-12)
+    np.testing.assert_allclose(robot.lower, [-2 * np.pi, 0.0])
+    np.testing.assert_allclose(robot.upper, [2 * np.pi, 0.5])
+    assert robot.continuous.tolist() == [True, False]
+    for angle in (2.0, 5.0, -4.0):  # beyond +-pi too: the same placement as a turn less
+        q = np.array([angle, 0.25])
+        np.testing.assert_allclose(robot.fk(q), [2.25 * math.cos(angle), 2.25 * math.sin(angle), 0.0], atol=1e-12)
     assert robot.reach == pytest.approx(2.5)
+
+
+def test_a_continuous_joint_moves_the_short_way_across_pi():
+    """#24: a goal 0.28 rad away across pi got a 2.9 rad motion."""
+    urdf = """<robot name="c"><link name="base"/>
+      <joint name="spin" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/></joint>
+      <link name="arm"><collision><origin xyz="0.5 0 0"/><geometry><box size="1 0.1 0.1"/></geometry></collision></link>
+      <joint name="bend" type="revolute"><parent link="arm"/><child link="hand"/><origin xyz="1 0 0"/>
+        <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+      <link name="hand"><collision><origin xyz="0.25 0 0"/><geometry><box size="0.5 0.1 0.1"/></geometry></collision>
+      </link></robot>"""
+    robot = aw.Robot.from_urdf_string(urdf)
+    start, goal = np.array([3.0, 0.5]), np.array([-3.0, 0.5])
+    p = aw.plan(robot, aw.JointGoal(goal), (), start=start, seed=0)
+    assert p.success, p.message
+    travel = np.abs(np.diff(p.path, axis=0)).sum(axis=0)
+    assert travel[0] == pytest.approx(2 * np.pi - 6.0, abs=1e-9)  # 0.283 rad, not 6
+    assert p.q[0] == pytest.approx(2 * np.pi - 3.0) and p.q[1] == 0.5
+    np.testing.assert_allclose(robot.fk_pose(p.q), robot.fk_pose(goal), atol=1e-12)  # the same placement
 
 
 def test_multi_dof_joints_are_refused_with_the_joint_named():

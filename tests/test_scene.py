@@ -255,8 +255,11 @@ def test_a_world_at_the_obstacle_limit_is_exact_and_one_more_is_refused():
     up = np.array([1.5, 0.0, 0.0, 0.0, 0.0])  # the arm along +y, away from both
     assert world.in_collision(np.zeros(5)) and not world.in_collision(up)
     assert world.colliding_pairs(np.zeros(5)) == [("link5_0", f"obstacle:box{MAX_OBSTACLE_PIECES - 1}:0")]
-    with pytest.raises(aw.SceneError, match=f"a collision world holds at most {MAX_OBSTACLE_PIECES:,}"):
+    with pytest.raises(aw.SceneError, match=f"a collision world holds at most {MAX_OBSTACLE_PIECES:,}") as info:
         CollisionWorld(robot, aw.Scene((*grid, near, aw.Sphere(0.1, (-35.0, -20.0, 0.0)))))
+    # #24: the radius it prints is the one it names
+    radius = robot.workspace_radius
+    assert f"within {2 * radius:.4g} of the world origin (twice the arm's workspace radius {radius:.4g}" in str(info.value)
 
 
 def test_obstacles_beyond_the_arms_reach_are_left_out_and_the_rest_is_exact():

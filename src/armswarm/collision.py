@@ -39,7 +39,7 @@ from .scene import Scene
 # The most obstacle pieces (coal geometries) within the arm's reach a world is built with. Pinocchio's
 # GeometryModel resizes an N x N table with every geometry added, so building N pieces costs O(N^3)
 # time and O(N^2) memory: measured (planar5, 2 shared cores) 0.09 s for 500, 0.4 s for 1,000, 7 s for
-# 2,000. Pieces beyond twice the arm's reach are left out first, in time linear in the scene's size.
+# 2,000. Pieces beyond twice the arm's workspace radius are left out first, in time linear in the scene's size.
 MAX_OBSTACLE_PIECES = 2000
 # At most this many configurations are checked pair by pair with coal when the world's Pinocchio model
 # is not built yet (a plan checks its start and goal; building the model costs about a millisecond).
@@ -218,7 +218,8 @@ class CollisionWorld:
         self.piece_boxes = np.array(boxes, dtype=float).reshape(-1, 2, 3)
         if len(kept) > MAX_OBSTACLE_PIECES:
             raise SceneError(f"the scene has {len(kept):,} obstacle pieces (boxes, spheres, capsules, convex parts of "
-                             f"prisms, meshes) within {horizon:.4g} of the world origin (twice the arm's reach); a "
+                             f"prisms, meshes) within {horizon:.4g} of the world origin (twice the arm's workspace radius "
+                             f"{robot.workspace_radius:.4g}, plus margins); a "
                              f"collision world holds at most {MAX_OBSTACLE_PIECES:,}: merge small obstacles into "
                              "larger ones")
         #: the obstacle pieces in the world: (obstacle index in the scene, piece index, coal shape, placement)
@@ -352,8 +353,10 @@ class CollisionWorld:
 
     def _light_distance(self, q: np.ndarray) -> float:
         """One configuration's clearance with coal pair by pair, nearest balls first, while their balls
-        are nearer than the best distance so far."""
-        (geometry, data, gdata, _), _, _, _, _ = self._light_parts()
+        are nearer than the best distance so far; a mesh pair is measured on its convex hulls first and
+        skipped when they are already farther apart than the best (a hull contains its mesh, so the
+        meshes are at least as far apart): microseconds per hull pair against milliseconds per mesh pair."""
+        (geometry, data, gdata, _), _, _, _, hulls = self._light_parts()
         pin.updateGeometryPlacements(self.model, data, geometry, gdata, q)
         best = np.inf
         request = coal.DistanceRequest()
@@ -362,6 +365,10 @@ class CollisionWorld:
             padding = 0.0 if b < 0 or a in self._fixed else self.padding
             if apart - padding >= best:
                 break
+            if hulls[a] is not None or (b < 0 and hulls[-1 - b] is not None):
+                hull = coal.distance(*self._light_shapes(transforms, a, b, hull=True), request, coal.DistanceResult())
+                if float(hull) - padding >= best:
+                    continue
             d = coal.distance(*self._light_shapes(transforms, a, b), request, coal.DistanceResult())
             best = min(best, float(d) - padding)
         return best
@@ -548,7 +555,7 @@ class CollisionWorld:
         out = np.full(len(q_pin), np.inf)
         if self.n_pairs == 0:
             return out
-        if self._light(q_pin):
+        if self._light(q_pin) or self.robot.has_meshes:  # meshes: pair by pair, hulls first (_light_distance)
             return np.array([self._light_distance(q) for q in q_pin])
         geometry, data, gdata = self._built()
         if self.padding > 0:

@@ -188,7 +188,9 @@ class Goal:
 
 class JointGoal:
     """A goal configuration instead of a tip goal: ``plan(robot, JointGoal(q), obstacles)`` checks that
-    ``q`` is inside the limits and collision-free and plans a path to exactly it (no search).
+    ``q`` is inside the limits and collision-free and plans a path to exactly it (no search); a
+    continuous joint goes the short way, to the value a whole turn from ``q``'s where that is nearer the
+    start (the same placement: ``plan.q`` holds the value reached).
 
     Args:
         q: (nq,) joint values (rad, or length unit for prismatic joints), or the name of one of the

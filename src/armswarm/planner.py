@@ -28,6 +28,7 @@ from .problem import (
     Problem,
     build_problem,
     check_start_free,
+    exact_where_hulls_block,
     ignored_options,
     infeasible_reason,
     parse_goal_configuration,
@@ -36,6 +37,7 @@ from .report import report, report_infeasible, verify
 from .result import Plan
 from .robot import Robot
 from .scene import ObstacleLike
+from .refine import nearest_turns
 from .search import SearchResult, search_goal_configuration
 from .settings import PlanSettings
 
@@ -52,7 +54,8 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
         goal: tip position (x, y) (z = 0) or (x, y, z), or a pose (4x4 matrix or ``pin.SE3``), in
             the world frame and the robot's units (:mod:`armswarm.goal`); or a
             :class:`~armswarm.JointGoal` (a configuration: checked, not searched, and the path goes
-            to exactly it).
+            to exactly it; a continuous joint to its value a whole turn nearer the start where that
+            is nearer, the same placement).
         obstacles: a :class:`Scene`, one obstacle, or a list of obstacles.
         start: (nq,) start configuration, inside the limits and collision-free; default zeros
             clipped to the limits. The path starts here.
@@ -119,6 +122,7 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
     if reason is not None:
         return report_infeasible(problem, reason, seed, started)
     check_start_free(problem)
+    problem = exact_where_hulls_block(problem, {"start": problem.start})
     found = search_goal_configuration(problem, seed)
     if problem.settings.swarm.callback is not None and found.swarm is None and problem.settings.local_first:
         warnings.warn("callback was not called: the default pipeline (strategy='auto') found its answer "
@@ -150,11 +154,14 @@ def _plan_to_configuration(robot: Any, goal: JointGoal, obstacles: ObstacleLike,
         if name not in _SEARCH_OPTIONS:
             warnings.warn(why, OptionIgnoredWarning, stacklevel=3)
     check_start_free(problem)
-    if problem.exact.collides_exactly(q_goal) or problem.search.collides_exactly(q_goal):
-        pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(q_goal)) or \
-            ", ".join(f"{a} with {b}" for a, b in problem.search.colliding_pairs(q_goal))
+    if problem.exact.collides_exactly(q_goal):  # the exact geometry decides; the hulls may only be too large
+        pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(q_goal))
         padding = f" (closer than padding={problem.settings.padding:g})" if problem.settings.padding > 0 else ""
         return report_infeasible(problem, f"the joint goal collides{padding}: {pairs}", seed, started)
+    # a continuous joint has no end: its goal value a whole turn nearer the start is the same placement, and
+    # the motion there crosses +-pi the short way (a revolute joint's value is kept: cables may care)
+    q_goal = nearest_turns(arm, q_goal, problem.start, joints=arm.continuous)
+    problem = exact_where_hulls_block(problem, {"start": problem.start, "joint goal": q_goal})
     found = SearchResult(q=q_goal, found_by="given", found_free=True, polished=False, collision_weight=0.0)
     verdict = verify(problem, q_goal)
     path_info, trajectory = None, None

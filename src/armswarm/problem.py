@@ -12,6 +12,7 @@ It is an immutable value, so it can be built, inspected and handed to the stages
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -45,6 +46,8 @@ class Problem:
         exact: the robot's own geometry in the scene: the independent re-check.
         handover: the goal cost at which the swarm hands over to the polish.
         singularity_band_rad: the paper's repair band (0: off).
+        geometry_note: why ``search`` is the exact world although the settings chose the hulls
+            (:func:`exact_where_hulls_block`), else empty.
     """
 
     robot: Robot
@@ -56,6 +59,7 @@ class Problem:
     exact: CollisionWorld
     handover: float
     singularity_band_rad: float
+    geometry_note: str = ""
 
     @property
     def hands_over(self) -> bool:
@@ -231,6 +235,26 @@ def check_start_free(problem: Problem) -> None:
             raise InvalidInputError(f"start configuration is closer than padding={padding:g} to an obstacle: {pairs}; "
                                     "choose a start that keeps the padding, or a smaller padding")
         raise InvalidInputError(start_collision_message(problem))
+
+
+def exact_where_hulls_block(problem: Problem, configurations: dict[str, np.ndarray]) -> Problem:
+    """``problem`` searching on the exact geometry when one of ``configurations`` (what it is -> (nq,))
+    collides with the search geometry (the convex hulls) but not with the exact one: the hulls contain the
+    meshes, so they can refuse what the meshes allow (a UR5 without its SRDF: a third of its random
+    configurations touch in the hulls only). :attr:`Problem.geometry_note` then says which and why;
+    otherwise ``problem`` itself."""
+    if problem.search is problem.exact:
+        return problem
+    blocked = [what for what, q in configurations.items()
+               if problem.search.collides_exactly(q) and not problem.exact.collides_exactly(q)]
+    if not blocked:
+        return problem
+    pairs = problem.search.colliding_pairs(configurations[blocked[0]])
+    named = f" ({', '.join(f'{a} with {b}' for a, b in pairs[:2])})" if pairs else ""
+    verb = "collides" if len(blocked) == 1 else "collide"
+    note = (f"searched on the exact geometry: the {' and the '.join(blocked)} {verb} with the convex hulls{named} "
+            "but not with the meshes")
+    return dataclasses.replace(problem, search=problem.exact, geometry_note=note)
 
 
 def parse_goal_configuration(robot: Robot, goal: Any) -> np.ndarray:

@@ -284,11 +284,12 @@ def full_turn_joints(robot: Any) -> np.ndarray:
     return revolute & (np.asarray(robot.upper) - np.asarray(robot.lower) >= 2 * math.pi - 1e-9)
 
 
-def nearest_turns(robot: Any, Q: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """``Q`` (nq,) or (S, nq) with each full-turn joint (:func:`full_turn_joints`) moved by whole turns to
-    the equivalent value nearest ``reference`` (nq,) that lies within the limits: the same placement
-    of every link, so the same tip pose and the same collisions. Other joints are left as they are."""
-    turn = full_turn_joints(robot)
+def nearest_turns(robot: Any, Q: np.ndarray, reference: np.ndarray, joints: np.ndarray | None = None) -> np.ndarray:
+    """``Q`` (nq,) or (S, nq) with each full-turn joint (:func:`full_turn_joints`, or the (nq,) bool mask
+    ``joints``) moved by whole turns to the equivalent value nearest ``reference`` (nq,) that lies within
+    the limits: the same placement of every link, so the same tip pose and the same collisions. Other
+    joints are left as they are."""
+    turn = full_turn_joints(robot) if joints is None else np.asarray(joints, dtype=bool) & full_turn_joints(robot)
     Q = np.array(Q, dtype=float)
     if not turn.any():
         return Q

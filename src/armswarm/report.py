@@ -221,6 +221,8 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
     history = np.array([problem.goal.cost(error, rotation_error)]) if result is None else result.history
     # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
     moving, fixed = link_clearances(problem.search, q, verdict.clearance)
+    if problem.geometry_note:
+        message += f"; {problem.geometry_note}"
     return Plan(
         success=success, status=status, message=message, q=q, error=error, clearance=moving, fixed_clearance=fixed,
         iterations=iterations, evaluations=found.evaluations, time_s=time.perf_counter() - started,

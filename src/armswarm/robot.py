@@ -35,6 +35,9 @@ from .scene import ObstacleLike, Scene, as_scene
 
 _MAX_CACHED_WORLDS = 64
 _HUGE_LIMIT = 1e10  # URDF parsers write +-DBL_MAX for "no limit"
+# The range of a joint that turns without limit: two turns, so that from anywhere in [-pi, pi] the short way
+# to any placement of the joint stays inside it.
+FREE_TURNS_RAD = 2 * math.pi
 
 
 def _parse_urdf_xml(text: str, source: str) -> ET.Element:
@@ -61,7 +64,9 @@ class Robot:
         collision_model: the robot's own ``pin.GeometryModel`` (no obstacles).
         tip: name of the tip frame; ``tip_frame_id`` its Pinocchio frame id.
         nq: number of joint coordinates (one per movable joint).
-        lower, upper: joint limits, shape (nq,); continuous joints get [-pi, pi].
+        lower, upper: joint limits, shape (nq,); continuous joints (and revolute ones without finite
+            limits) get [-2 pi, 2 pi]: two turns, so that a motion crosses +-pi the short way
+            (``continuous`` marks the continuous ones; values a whole turn apart are the same placement).
         joint_names: the movable joints, in coordinate order.
         velocity_limits: (nq,) the URDF's velocity limits (NaN where it gives none).
         chain: the tip's :class:`~armswarm.kinematics.KinematicChain`; ``base_position`` (3,) and
@@ -472,14 +477,14 @@ class Robot:
                 )
             names.append(model.names[jid])
             if joint.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
-                lo, hi = -math.pi, math.pi
+                lo, hi = -FREE_TURNS_RAD, FREE_TURNS_RAD
                 unbounded.append((joint.idx_q, joint.idx_v))
             else:
                 lo, hi = float(model.lowerPositionLimit[joint.idx_q]), float(model.upperPositionLimit[joint.idx_q])
                 if abs(lo) >= _HUGE_LIMIT or abs(hi) >= _HUGE_LIMIT:
                     if is_prismatic(joint):
                         raise RobotModelError(f"{source}: prismatic joint {model.names[jid]!r} has no finite limits")
-                    lo, hi = max(lo, -math.pi), min(hi, math.pi)
+                    lo, hi = max(lo, -FREE_TURNS_RAD), min(hi, FREE_TURNS_RAD)
                 if not lo < hi:
                     raise RobotModelError(
                         f"{source}: joint {model.names[jid]!r} has lower limit {lo} >= upper limit {hi}")
@@ -494,6 +499,9 @@ class Robot:
         vel = np.array(model.velocityLimit, dtype=float)
         self.velocity_limits = np.where((vel > 0) & (vel < _HUGE_LIMIT), vel, np.nan)
         self._unbounded = unbounded
+        self.continuous = np.zeros(len(names), dtype=bool)
+        self.continuous[[iv for _, iv in unbounded]] = True
+        self.continuous.flags.writeable = False
         self.neutral_pin = pin.neutral(model)
         # "neutral" for dropping self-collision pairs in contact: zeros clipped into the limits
         self.reference_pin = self.to_pinocchio(np.clip(np.zeros((1, self.nq)), self.lower, self.upper))[0]

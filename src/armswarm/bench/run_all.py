@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from ..errors import InvalidInputError
 from ..tables import markdown_table
-from . import core_bench, fast_bench, ik, mbm, optim_bench, paper, path_bench, path_clutter, scale_bench
+from . import core_bench, fast_bench, hull_agreement, ik, mbm, optim_bench, paper, path_bench, path_clutter, scale_bench
 
 
 def machine_line() -> str:
@@ -205,6 +205,19 @@ included.
     if plot:
         text += "\n![MotionBenchMaker: wall time per problem and system](docs/mbm_times.png)\n"
     return text + "\n"
+
+
+def _hull_section(rows: list[dict]) -> str:
+    return f"""## Convex hulls against meshes: how often the search geometry disagrees
+
+Mesh robots search on their links' convex hulls, which contain the meshes: a configuration the hulls call
+free is free, but the hulls can call colliding what the meshes leave free (`armswarm.bench.hull_agreement`,
+{rows[0]["samples"] if rows else 0} uniform configurations per row, no obstacles). A plan whose start or joint goal
+collides in the hulls only searches on the exact geometry instead, and its message says so.
+
+{hull_agreement.markdown(rows)}
+
+"""
 
 
 def write(doc: Path, core_rows, optim_rows, paper_rows, speed_rows, cold_ms: float, budget: dict[str, float],
@@ -396,6 +409,8 @@ def main(argv=None) -> None:
     start_rows = [ik.start_awareness(name) for name in ("panda", "kinova")]
     pose_rows = [ik.free_space_poses(name) for name in ("panda", "panda-lite", "kinova")]
     failure_rows = [ik.failure_speed(name) for name in ("panda", "kinova")]
+    print("convex hulls against meshes ...", flush=True)
+    hull_rows = hull_agreement.run()
     print("scaling ...", flush=True)
     scale_rows = scale_bench.run()
     panda_position = next(iter(ik_runs.values()))
@@ -403,7 +418,7 @@ def main(argv=None) -> None:
                                  targets_table(mbm_rows, fast_costs, fast_paper, panda_position))
     write(Path(args.doc), core_rows, optim_rows, paper_rows, speed_rows, cold_ms, budget, path_rows, ik_runs,
           start_rows, pose_rows, failure_rows, scale_rows, clutter_path_runs,
-          fast_section + _mbm_section(mbm_md, mbm_plot, args.mbm_per_scenario))
+          fast_section + _mbm_section(mbm_md, mbm_plot, args.mbm_per_scenario) + _hull_section(hull_rows))
     docs = Path(args.doc).resolve().parent / "docs"
     docs.mkdir(exist_ok=True)
     for name in ("paper_convergence.png", "paper_speed.png", "ik_panda_position_summary.png"):  # BENCHMARKS.md's
