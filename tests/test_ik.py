@@ -151,3 +151,20 @@ def test_clutter_goals_are_solved_and_verified_by_the_independent_exact_checker(
             verdict = checker.check(p.q, goal, 1e-3, 0.01 if mode == "pose" else None)
             assert verdict.ok, (mode, verdict)
     assert math.isfinite(p.clearance)
+
+
+def test_plans_in_threads_on_one_robot_equal_the_serial_plans_bit_for_bit(panda_lite):
+    """#24: ``clearance`` differed by one ulp in 12 of 200 threaded plans."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scene = aw.Scene([aw.Box((0.2, 0.2, 0.2), (0.5, 0.2, 0.3)), aw.Sphere(0.08, (0.3, -0.3, 0.5))])
+    goals = [(0.4 + 0.02 * i, -0.1, 0.5) for i in range(12)]
+
+    def run(i):
+        p = aw.plan(panda_lite, goals[i], scene, seed=i, path=False)
+        return p.q.tobytes(), p.clearance, p.error
+
+    serial = [run(i) for i in range(len(goals))]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(run, [i for _ in range(4) for i in range(len(goals))]))
+    assert threaded == serial * 4
