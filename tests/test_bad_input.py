@@ -260,3 +260,22 @@ def test_bad_planar_arms(options, words):
     with pytest.raises(InvalidInputError) as info:
         aw.Robot.planar(**options)
     assert words in str(info.value)
+
+
+@pytest.mark.parametrize("value", [[1.0, 2, 3.5], (1, 2, 3), [[1.0, 0.0], [0, 1]], [], [1e300, -1e300]])
+def test_plain_numbers_read_as_numpy_reads_them(value):
+    from armswarm.checks import real_array
+
+    arr = real_array(value, "x", "numbers")
+    assert arr.dtype == float
+    np.testing.assert_array_equal(arr, np.asarray(value, dtype=float))
+
+
+@pytest.mark.parametrize("value", [[1.0, float("nan")], [[1.0, 2.0], [float("inf"), 0.0]], [[1.0, 2.0], [3.0]],
+                                   [10 ** 400, 1.0], [True, 1.0], [[1.0, False]], [1.0, "2"], [None, 1.0],
+                                   [[1.0, [2.0]], [3.0, 4.0]]])
+def test_plain_lists_with_a_bad_entry_are_refused(value):
+    from armswarm.checks import real_array
+
+    with pytest.raises(aw.InvalidInputError, match="x must be numbers, got"):
+        real_array(value, "x", "numbers")

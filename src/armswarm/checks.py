@@ -73,6 +73,17 @@ def short_repr(value: Any, limit: int = 200) -> str:
     return text if len(text) <= limit else f"{text[:limit - 40]}... ({len(text):,} characters)"
 
 
+_PLAIN_NUMBERS = (float, int)  # exact types: bool (an int subclass) is not among them
+
+
+def _plain(value: Any) -> bool:
+    """True for a list or tuple of plain Python numbers, or of such lists (one level deep)."""
+    if type(value) not in (tuple, list):
+        return False
+    return all(type(v) in _PLAIN_NUMBERS or (type(v) in (tuple, list) and all(type(w) in _PLAIN_NUMBERS for w in v))
+               for v in value)
+
+
 def _holds_bool(value: list | tuple) -> bool:
     return any(_is_bool(v) or (isinstance(v, (list, tuple)) and _holds_bool(v)) for v in value)
 
@@ -85,6 +96,15 @@ def real_array(value: Any, what: str, expected: str, *, finite: bool = True,
     def refuse() -> InvalidInputError:
         return error(f"{what} must be {expected}, got {short_repr(value)}")
 
+    if _plain(value):  # the common case (a scene's coordinates, a rotation's rows): no bool, no string
+        try:
+            arr = np.array(value, dtype=float)
+        except (ValueError, OverflowError):
+            pass  # ragged, or beyond float range: refused below
+        else:
+            if finite and not np.isfinite(arr).all():
+                raise refuse()
+            return arr
     if isinstance(value, (list, tuple)) and _holds_bool(value):  # numpy would read True as 1.0
         raise refuse()
     try:

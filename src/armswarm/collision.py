@@ -218,8 +218,8 @@ class CollisionWorld:
         self.piece_boxes = np.array(boxes, dtype=float).reshape(-1, 2, 3)
         if len(kept) > MAX_OBSTACLE_PIECES:
             raise SceneError(f"the scene has {len(kept):,} obstacle pieces (boxes, spheres, capsules, convex parts of "
-                             f"prisms, meshes) within {horizon:.4g} of the world origin (twice the arm's workspace radius "
-                             f"{robot.workspace_radius:.4g}, plus margins); a "
+                             f"prisms, meshes) within {horizon:.4g} of the world origin (twice the arm's workspace "
+                             f"radius {robot.workspace_radius:.4g}, plus margins); a "
                              f"collision world holds at most {MAX_OBSTACLE_PIECES:,}: merge small obstacles into "
                              "larger ones")
         #: the obstacle pieces in the world: (obstacle index in the scene, piece index, coal shape, placement)

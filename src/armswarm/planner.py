@@ -33,11 +33,11 @@ from .problem import (
     infeasible_reason,
     parse_goal_configuration,
 )
+from .refine import nearest_turns
 from .report import report, report_infeasible, verify
 from .result import Plan
 from .robot import Robot
 from .scene import ObstacleLike
-from .refine import nearest_turns
 from .search import SearchResult, search_goal_configuration
 from .settings import PlanSettings
 

@@ -73,6 +73,10 @@ def _name(value: Any) -> str:
     return value
 
 
+_EYE3 = np.eye(3)
+_ORTHONORMAL_TOL = 1e-6 + 1e-5 * _EYE3  # np.allclose(R R^T, I, atol=1e-6)'s bounds, without its overhead
+
+
 def _rotation(value: Any) -> Mat3:
     """A rotation given as None, roll-pitch-yaw (3,) in rad, or a 3x3 matrix -> 3x3 tuple."""
     if value is None:
@@ -87,7 +91,7 @@ def _rotation(value: Any) -> Mat3:
         arr = pin.rpy.rpyToMatrix(*arr)
     if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
         raise SceneError(f"rotation must be roll-pitch-yaw (3 angles, rad) or a 3x3 matrix, got {value!r}")
-    if not np.allclose(arr @ arr.T, np.eye(3), atol=1e-6) or np.linalg.det(arr) < 0:
+    if not (np.abs(arr @ arr.T - _EYE3) <= _ORTHONORMAL_TOL).all() or np.linalg.det(arr) < 0:
         raise SceneError(f"rotation matrix is not a proper rotation (orthonormal, det +1): {arr.tolist()}")
     return tuple(tuple(float(x) for x in row) for row in arr)  # type: ignore[return-value]
 
