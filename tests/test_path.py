@@ -184,10 +184,12 @@ def test_collision_margin_counts_near_contacts(planar5, rng):
 
 
 def test_rrt_grows_from_several_goal_configurations_at_once_and_then_from_spares(planar5, monkeypatch):
-    import armswarm.path.goals as goals_module
-    from armswarm.path import PathResult
+    import dataclasses
 
-    real, calls = goals_module.plan_path, []
+    import armswarm.path.goals as goals_module
+    from armswarm.path import PLANNERS, PathResult
+
+    real, calls = PLANNERS["armswarm"].function(), []
 
     def first_search_fails(motion, start, goal, rng, **kw):
         calls.append(np.atleast_2d(goal).copy())
@@ -195,7 +197,7 @@ def test_rrt_grows_from_several_goal_configurations_at_once_and_then_from_spares
             return PathResult(None, "none", 0.0, 0.0, 7, 0.0, "RRT-Connect found no collision-free path in 7 iterations")
         return real(motion, start, goal, rng, **kw)
 
-    monkeypatch.setattr(goals_module, "plan_path", first_search_fails)
+    monkeypatch.setitem(PLANNERS, "armswarm", dataclasses.replace(PLANNERS["armswarm"], target=first_search_fails))
     monkeypatch.setattr(goals_module, "fast_path", lambda *args, **kw: None)  # the sampled planner's fallbacks
     start = np.radians([-67.1, 86.1, 85.7, 74.3, 51.4])  # behind obstacle 1: no straight segment
     p = aw.plan(planar5, (22, 22), aw.paper_scene(2), start=start, seed=0, strategy="swarm")

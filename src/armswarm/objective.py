@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import checks
+from .choices import PENALTIES
 from .collision import CollisionWorld
 from .goal import Goal, rotation_angle
-from .settings import PENALTIES
 
 
 def goal_cost(world: CollisionWorld, goal: Goal, Q: np.ndarray) -> np.ndarray:

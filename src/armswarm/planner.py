@@ -18,12 +18,12 @@ from typing import Any
 
 import numpy as np
 
+from .choices import PLANNERS
 from .errors import OptionIgnoredWarning
 from .goal import JointGoal, default_tol  # noqa: F401 - default_tol is part of this module's API
 from .optim import SolverOptions
 from .optim.base import as_generator
 from .path import MotionChecker, PathResult, Trajectory, joint_limits_for_timing, path_to_some_goal, timed_and_proven
-from .path.ompl_backend import planner_name
 from .problem import (
     Problem,
     build_problem,
@@ -185,7 +185,7 @@ def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator
     q, path_info = path_to_some_goal(motion, problem.goal, problem.start, found.q, found.others, found.spares, rng,
                                      refine=settings.polish, max_iter=settings.path_max_iter,
                                      budget_s=settings.path_time_budget_s,
-                                     planner=planner_name(settings.path_planner))
+                                     planner=PLANNERS[settings.path_planner])
     if not path_info.certified:
         return q, path_info, None
     limits = joint_limits_for_timing(problem.robot, velocity_scale=settings.velocity_scale,

@@ -27,16 +27,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from . import checks
+from .choices import (  # noqa: F401 - the choice names are part of this module's API
+    HANDOVER_MODES,
+    PENALTIES,
+    PREFERENCES,
+    SEARCH_GEOMETRIES,
+    STRATEGIES,
+    TIMINGS,
+    path_planner,
+)
 from .errors import InvalidInputError, OptionIgnoredWarning, UnknownChoiceError
 from .optim import SolverOptions
-from .path.ompl_backend import planner_name
-from .path.timing import TIMINGS
 
-PENALTIES = ("paper", "clearance")
-STRATEGIES = ("auto", "swarm")
-PREFERENCES = ("start", "clearance")
-SEARCH_GEOMETRIES = ("auto", "exact", "convex")
-HANDOVER_MODES = ("auto", "tol")
 # The seed paper's singularity band (sect. 3): a joint inside (-2.5 deg, 2.5 deg) is re-randomised.
 PAPER_SINGULARITY_BAND_DEG = 2.5
 # The default pipeline's swarm on the goal's self-motion manifold has at most this many members
@@ -75,8 +77,9 @@ class PlanSettings:
         timing: how the path is timed: ``"auto"`` (time-optimal with toppra when installed, else
             at rest at each waypoint), ``"toppra"`` or ``"stop"`` (:mod:`armswarm.path.timing`).
         velocity_scale, acceleration_scale: fractions in (0, 1] of the joint limits the trajectory uses.
-        path_planner: ``"armswarm"`` (RRT-Connect over the sampled check, :mod:`armswarm.path.rrt`) or
-            ``"ompl:NAME"``, one of OMPL's planners (:mod:`armswarm.path.ompl_backend`, needs ``ompl``).
+        path_planner: a name in :data:`armswarm.path.PLANNERS`: ``"armswarm"`` (RRT-Connect on the fast
+            model, else over the sampled check, :mod:`armswarm.path.rrt`) or ``"ompl:NAME"``, one of
+            OMPL's planners (:mod:`armswarm.path.ompl_backend`, needs ``ompl``).
     """
 
     swarm: SolverOptions = field(default_factory=SolverOptions)
@@ -139,10 +142,7 @@ class PlanSettings:
             if not (checks.is_real(value) and 0 < value <= 1):
                 raise InvalidInputError(f"{name} must be a number in (0, 1], got {value!r}")
             set_(self, name, float(value))
-        if not isinstance(self.path_planner, str):
-            raise InvalidInputError(f"path_planner must be a string ('armswarm' or 'ompl:NAME'), "
-                                    f"got {self.path_planner!r}")
-        planner_name(self.path_planner)
+        path_planner(self.path_planner)
 
     @property
     def method(self) -> str:
@@ -181,9 +181,9 @@ class PlanSettings:
                 if getattr(self, name) != getattr(default, name):
                     out.append((name, f"{name}={getattr(self, name)!r} has no effect with path=False (no path is "
                                       "planned); it applies with path=True"))
-        elif self.path_planner.startswith("ompl:") and self.path_max_iter != default.path_max_iter:
+        elif not path_planner(self.path_planner).iterations and self.path_max_iter != default.path_max_iter:
             out.append(("path_max_iter", f"path_max_iter={self.path_max_iter} has no effect with path_planner="
-                                         f"{self.path_planner!r} (OMPL plans until path_time_budget_s="
+                                         f"{self.path_planner!r} (it plans until path_time_budget_s="
                                          f"{self.path_time_budget_s:g} s); it applies to path_planner='armswarm'"))
         restart = swarm.restart_after
         if restart is not None and restart != default.swarm.restart_after and restart >= swarm.max_iter:

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import checks
+from ..choices import PENALTIES, PREFERENCES, STRATEGIES
 from ..errors import InvalidInputError
 from ..executor import DEFAULT_CONNECT_TIMEOUT_S, Executor
 from ..goal import pose_matrix
@@ -18,7 +19,7 @@ from ..library import load_robot, robot_names
 from ..optim import METHODS
 from ..robot import Robot
 from ..scenarios import scene_names
-from ..settings import PENALTIES, PREFERENCES, STRATEGIES, PlanSettings
+from ..settings import PlanSettings
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader closed the pipe

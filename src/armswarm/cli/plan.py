@@ -6,9 +6,10 @@ import argparse
 import json
 
 from ..checks import html_path
+from ..choices import TIMINGS, planner_choices
 from ..errors import InvalidInputError
 from ..goal import JointGoal
-from ..path.timing import TIMINGS, write_trajectory_csv
+from ..path.timing import write_trajectory_csv
 from ..planner import plan
 from ..scenarios import load_scene
 from .common import (
@@ -85,7 +86,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="minimum clearance of every moving link from the obstacles (length unit; default 0)")
     p.add_argument("--no-path", action="store_true", help="the goal configuration only, no path")
     p.add_argument("--path-planner", default="armswarm", metavar="NAME",
-                   help="armswarm (default) or ompl:RRTConnect, ompl:BITstar, ... (needs the ompl extra)")
+                   help=f"{planner_choices()} (default armswarm; ompl: needs the ompl extra)")
     p.add_argument("--timing", default="auto", choices=TIMINGS,
                    help="auto (time-optimal with toppra when installed), toppra, or stop (at rest at each waypoint)")
     p.add_argument("--velocity-scale", type=float, default=1.0, metavar="F",

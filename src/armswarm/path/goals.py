@@ -16,12 +16,12 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from ..choices import PLANNERS, PathPlanner
 from ..goal import Goal
 from ..refine import DISTINCT_RAD, goal_errors, polish
 from .fast import fast_path
 from .motion import MotionChecker
-from .ompl_backend import plan_path_ompl
-from .rrt import PathResult, plan_path, straight_path
+from .rrt import PathResult, straight_path
 
 # The goal tree of RRT-Connect grows from at most this many goal configurations, nearest first.
 RRT_GOAL_ATTEMPTS = 3
@@ -30,17 +30,18 @@ RRT_GOAL_ATTEMPTS = 3
 def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_best: np.ndarray,
                       others: list[np.ndarray], spares: Callable[[], list[np.ndarray]], rng: np.random.Generator, *,
                       refine: bool = True, max_iter: int = 3000, budget_s: float = 20.0,
-                      planner: str | None = None) -> tuple[np.ndarray, PathResult]:
+                      planner: PathPlanner = PLANNERS["armswarm"]) -> tuple[np.ndarray, PathResult]:
     """(goal configuration, path result) from ``start`` (module docstring).
 
     ``q_best`` is a verified goal configuration, ``others`` the swarm's other distinct answers
     (unpolished), ``spares()`` more free candidates (built only when RRT-Connect fails); ``refine``
-    polishes a candidate before it is used; ``planner`` is an OMPL planner's name
-    (:mod:`armswarm.path.ompl_backend`) or None for RRT-Connect. With no path, the answer stays ``q_best``.
+    polishes a candidate before it is used; ``planner`` is the one of :data:`~armswarm.path.PLANNERS`
+    that searches where no straight segment reaches a goal configuration. With no path, the answer
+    stays ``q_best``.
     """
     t0 = time.perf_counter()
     world = motion.world
-    if planner is None:  # the compiled planner on the fast model first; the sampled one where it fails
+    if planner.fast_model_first:  # the compiled planner on the fast model; the sampled one where it fails
         fast = fast_path(motion, start, q_best, rng, max_iter=max_iter)
         if fast is not None:
             return q_best, dataclasses.replace(fast, time_s=time.perf_counter() - t0)
@@ -79,10 +80,7 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
         return out
 
     def search(targets: list[np.ndarray], left_s: float) -> PathResult:
-        if planner is None:
-            return plan_path(motion, start, np.array(targets), rng, max_iter=max_iter, time_budget_s=left_s,
-                             straight_first=False)
-        return plan_path_ompl(motion, start, np.array(targets), rng, planner, time_budget_s=left_s)
+        return planner(motion, start, np.array(targets), rng, max_iter=max_iter, time_budget_s=left_s)
 
     roots = distinct(iter(by_distance), [], RRT_GOAL_ATTEMPTS)
     if not roots:

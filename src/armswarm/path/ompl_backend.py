@@ -20,15 +20,12 @@ import time
 
 import numpy as np
 
+from ..choices import OMPL_PLANNERS as PLANNERS  # noqa: F401 - registered as "ompl:NAME" in armswarm.choices
 from ..errors import InvalidInputError
 from ..wording import plural
 from .motion import MotionChecker
 from .rrt import PathResult, path_length, prove_and_repair
 
-# OMPL's planners armswarm offers by name (geometric planners that need no optimisation objective
-# beyond path length).
-PLANNERS = ("RRTConnect", "RRT", "RRTstar", "BITstar", "PRM", "PRMstar", "KPIECE1", "BKPIECE1", "LBKPIECE1",
-            "InformedRRTstar", "SORRTstar", "AORRTC")
 _seeded: list[int] = []
 
 
@@ -40,21 +37,12 @@ def ompl_available() -> bool:
     return True
 
 
-def planner_name(path_planner: str) -> str | None:
-    """The OMPL planner of a ``path_planner`` setting (``"ompl:NAME"``), None for armswarm's own."""
-    if path_planner == "armswarm":
-        return None
-    prefix, _, name = path_planner.partition(":")
-    if prefix != "ompl" or name not in PLANNERS:
-        raise InvalidInputError(f"path_planner must be 'armswarm' or 'ompl:NAME' with NAME one of "
-                                f"{', '.join(PLANNERS)}; got {path_planner!r}")
-    return name
-
-
 def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator,
-                   planner: str, *, time_budget_s: float = 20.0) -> PathResult:
+                   planner: str, *, max_iter: int = 0, time_budget_s: float = 20.0) -> PathResult:
     """A proven collision-free path start -> goal found by OMPL's ``planner`` (module docstring);
-    ``goal``: (nq,) or (G, nq) goal configurations of which any will do (OMPL's ``GoalStates``)."""
+    ``goal``: (nq,) or (G, nq) goal configurations of which any will do (OMPL's ``GoalStates``). The
+    registry's signature (:data:`armswarm.path.PLANNERS`): OMPL plans until ``time_budget_s``, so
+    ``max_iter`` is not read."""
     if not ompl_available():
         raise InvalidInputError("path_planner='ompl:...' needs OMPL's Python bindings: pip install 'armswarm[ompl]'")
     from ompl import base as ob

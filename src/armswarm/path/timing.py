@@ -34,13 +34,13 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..choices import TIMINGS
 from ..errors import InvalidInputError
 
 # Defaults when the URDF gives no velocity limit (rad/s, or length unit/s for prismatic joints);
 # accelerations are never in a URDF: ACCEL_PER_VELOCITY x the velocity limit, per second.
 DEFAULT_VELOCITY = 1.0
 ACCEL_PER_VELOCITY = 2.0
-TIMINGS = ("auto", "blend", "toppra", "stop")
 # The spline's waypoints: each straight segment cut into pieces of at most this joint length (rad).
 SPLINE_KNOT_SPACING_RAD = 0.3
 # toppra's grid: at least this many points, and at most this joint length (rad) between them.
