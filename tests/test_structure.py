@@ -128,3 +128,25 @@ def test_a_bad_registration_is_refused(name, target):
     with pytest.raises(InvalidInputError):
         register_planner(name, target, summary="bad")
     assert name not in PLANNERS or name == ""
+
+
+def test_a_plan_is_frozen_and_its_flat_names_read_its_parts(planar5):
+    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=0, method="pso-c")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.q = np.zeros(5)
+    with pytest.raises(AttributeError):
+        p.iterations = 3
+    assert p.iterations == p.search.iterations > 0 and p.history is p.search.history
+    assert p.path is p.path_info.path and p.trajectory.duration > 0
+    # the batch/sweep CSV header is a contract (resume compares it): these columns, in this order
+    assert list(p.row()) == ["success", "status", "error", "rotation_error", "clearance", "swarm_error",
+                             "swarm_success", "found_by", "local_solves", "polished", "iterations", "evaluations",
+                             "swarm_time_s", "time_s", "method", "seed", "q0", "q1", "q2", "q3", "q4",
+                             "path_waypoints", "duration_s", "message"]
+    d = p.to_dict()
+    assert d["q"] == p.q.tolist() and d["path"] == p.path.tolist() and d["rotation_error"] is None
+    assert d["joint_names"] == list(planar5.joint_names) and d["trajectory"]["joint_names"] == d["joint_names"]
+    assert {k for k in d} & {k for k in p.row()} == {"success", "status", "error", "rotation_error", "clearance",
+                                                     "swarm_error", "swarm_success", "found_by", "local_solves",
+                                                     "polished", "iterations", "evaluations", "swarm_time_s",
+                                                     "time_s", "method", "seed", "duration_s", "message"}

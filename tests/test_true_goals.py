@@ -16,7 +16,7 @@ from armswarm.cli import main
 from armswarm.goal import Goal, pose_matrix
 from armswarm.library import example_robot_data_dir, robot_path
 from armswarm.problem import infeasible_reason
-from armswarm.result import Plan
+from armswarm.result import Plan, SearchReport
 from armswarm.viz.arm import ArmDrawing
 from armswarm.viz.plan_html import INLINE_MAX_FACES
 
@@ -199,10 +199,11 @@ def test_an_unreachable_goal_says_whether_its_closest_configuration_collides(pla
 
 def _plan(**fields):
     base = dict(success=False, status="max_iter", message="", q=np.zeros(5), error=0.094, clearance=1.0,
-                iterations=100, evaluations=5000, time_s=0.1, history=np.zeros(3), method="auto: swarm (pso-c)",
-                goal=np.zeros(3), tol=0.1, start=np.zeros(5), swarm_error=2.1e-7, swarm_time_s=0.05, polished=False,
-                found_by="", swarm_q=np.ones(5))
-    return Plan(**{**base, **fields})
+                time_s=0.1, method="auto: swarm (pso-c)", goal=np.zeros(3), tol=0.1, start=np.zeros(5))
+    search = dict(iterations=100, evaluations=5000, history=np.zeros(3), swarm_error=2.1e-7, swarm_time_s=0.05,
+                  polished=False, found_by="", swarm_q=np.ones(5))
+    own = {k: v for k, v in fields.items() if k in base}
+    return Plan(**{**base, **own}, search=SearchReport(**{**search, **{k: v for k, v in fields.items() if k not in own}}))
 
 
 def test_the_summary_never_pairs_a_small_swarm_error_with_a_large_one_unexplained():

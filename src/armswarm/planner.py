@@ -182,7 +182,8 @@ def _path_stage(problem: Problem, found: SearchResult, rng: np.random.Generator
     timing is proven again as executed, else the motion stops at each waypoint."""
     settings = problem.settings
     motion = MotionChecker(problem.search)
-    q, path_info = path_to_some_goal(motion, problem.goal, problem.start, found.q, found.others, found.spares, rng,
+    q, path_info = path_to_some_goal(motion, problem.goal, problem.start, found.q, found.others,
+                                     lambda: found.more_configurations(problem), rng,
                                      refine=settings.polish, max_iter=settings.path_max_iter,
                                      budget_s=settings.path_time_budget_s,
                                      planner=PLANNERS[settings.path_planner])

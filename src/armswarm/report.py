@@ -21,7 +21,7 @@ from .collision import CollisionWorld
 from .path import PathResult, Trajectory
 from .problem import Problem, joints_at_limits
 from .refine import goal_errors
-from .result import Plan
+from .result import Plan, SearchReport
 from .search import SearchResult
 from .wording import plural
 
@@ -223,20 +223,21 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
     moving, fixed = link_clearances(problem.search, q, verdict.clearance)
     if problem.geometry_note:
         message += f"; {problem.geometry_note}"
+    search = SearchReport(
+        iterations=iterations, evaluations=found.evaluations, history=history, found_by=found.found_by,
+        local_solves=found.local_solves, polished=found.polished, swarm_q=found.q_swarm,
+        swarm_success=bool(swarm_success), swarm_error=swarm_error,
+        swarm_time_s=0.0 if result is None else result.time_s,
+        from_swarm=found.q_swarm is not None and (found.found_by == "swarm" or not problem.settings.local_first),
+        swarm_population=None if result is None else result.population,
+        swarm_population_cost=None if result is None else result.population_fun,
+        swarm_best=found.best_per_iteration)
     return Plan(
         success=success, status=status, message=message, q=q, error=error, clearance=moving, fixed_clearance=fixed,
-        iterations=iterations, evaluations=found.evaluations, time_s=time.perf_counter() - started,
-        history=history, method=pipeline_name(problem, found), goal=goal.position, tol=goal.tol,
-        start=problem.start, swarm_error=swarm_error, swarm_time_s=0.0 if result is None else result.time_s,
-        polished=found.polished, found_by=found.found_by, local_solves=found.local_solves,
-        rotation_error=rotation_error if goal.is_pose else math.nan, goal_rotation=goal.rotation, rot_tol=goal.rot_tol,
-        swarm_q=found.q_swarm, swarm_success=bool(swarm_success), seed=seed, robot=problem.robot,
-        from_swarm=found.q_swarm is not None and (found.found_by == "swarm" or not problem.settings.local_first),
-        scene=problem.scene, swarm_population=None if result is None else result.population,
-        swarm_population_cost=None if result is None else result.population_fun,
-        path=None if path_info is None else path_info.path, trajectory=trajectory, path_info=path_info,
-        swarm_best=found.best_per_iteration,
-    )
+        time_s=time.perf_counter() - started, method=pipeline_name(problem, found), goal=goal.position,
+        tol=goal.tol, start=problem.start, search=search, rotation_error=rotation_error if goal.is_pose else math.nan,
+        goal_rotation=goal.rotation, rot_tol=goal.rot_tol, seed=seed, robot=problem.robot, scene=problem.scene,
+        path_info=path_info, trajectory=trajectory)
 
 
 def _collides_note(problem: Problem, q: np.ndarray, verdict: Verdict) -> str:
@@ -256,9 +257,8 @@ def report_infeasible(problem: Problem, reason: str, seed: Any, started: float) 
     clearance = float(problem.exact.clearance(q))
     moving, fixed = link_clearances(problem.exact, q, clearance)
     return Plan(success=False, status="infeasible", message=reason, q=q.copy(), error=error,
-                clearance=moving, fixed_clearance=fixed, iterations=0, evaluations=0,
-                time_s=time.perf_counter() - started, history=np.empty(0), method="no search", found_by="",
-                goal=problem.goal.position, tol=problem.goal.tol, start=q, swarm_error=error, swarm_time_s=0.0,
-                polished=False, rotation_error=rotation_error if problem.goal.is_pose else math.nan,
-                goal_rotation=problem.goal.rotation,
-                rot_tol=problem.goal.rot_tol, seed=seed, robot=problem.robot, scene=problem.scene)
+                clearance=moving, fixed_clearance=fixed, time_s=time.perf_counter() - started, method="no search",
+                goal=problem.goal.position, tol=problem.goal.tol, start=q, search=SearchReport(swarm_error=error),
+                rotation_error=rotation_error if problem.goal.is_pose else math.nan,
+                goal_rotation=problem.goal.rotation, rot_tol=problem.goal.rot_tol, seed=seed, robot=problem.robot,
+                scene=problem.scene)

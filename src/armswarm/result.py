@@ -1,7 +1,8 @@
 """The outcome of :func:`armswarm.plan`: :class:`Plan`, with its summary, JSON form and flat row.
 
-:meth:`Plan.row` is the one flattening of a plan into named columns (scalars, ``q0..q{nq-1}`` for the
-goal configuration); the batch CSV, the sweep CSV and the paper benchmark pick their columns from it.
+:data:`FIELDS` is the one schema of a plan's plain forms: :meth:`Plan.row` (named scalar columns,
+``q0..q{nq-1}`` for the goal configuration; the batch CSV, the sweep CSV and the paper benchmark pick
+their columns from it) and :meth:`Plan.to_dict` (the JSON form) are its projections.
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,12 +21,40 @@ from .path import PathResult, Trajectory
 from .robot import Robot
 from .scene import Scene
 
-STATUSES = ("converged", "max_iter", "time_budget", "unreachable", "infeasible", "no_path")
+
+@dataclass(frozen=True)
+class SearchReport:
+    """What the goal-configuration search did: :attr:`Plan.search` (its fields are also the plan's
+    read-only attributes of the same names, documented on :class:`Plan`)."""
+
+    iterations: int = 0
+    evaluations: int = 0
+    history: np.ndarray = field(default_factory=lambda: np.empty(0))
+    found_by: str = ""
+    local_solves: int = 0
+    polished: bool = False
+    swarm_q: np.ndarray | None = None
+    swarm_success: bool = False
+    swarm_error: float = math.nan
+    swarm_time_s: float = 0.0
+    from_swarm: bool = False
+    swarm_population: np.ndarray | None = field(default=None, repr=False)
+    swarm_population_cost: np.ndarray | None = field(default=None, repr=False)
+    swarm_best: list[np.ndarray] | None = field(default=None, repr=False)
 
 
-@dataclass
+def _search_attribute(name: str) -> property:
+    return property(lambda plan: getattr(plan.search, name),
+                    doc=f"``plan.search.{name}`` (:class:`SearchReport`; see the attributes of :class:`Plan`).")
+
+
+@dataclass(frozen=True)
 class Plan:
-    """The outcome of :func:`plan`; ``success`` only after an independent re-check.
+    """The outcome of :func:`plan`; ``success`` only after an independent re-check. Frozen: built once,
+    by :mod:`armswarm.report`, from three parts: :attr:`search` (:class:`SearchReport`: what the
+    goal-configuration search did), :attr:`path_info` (:class:`~armswarm.path.PathResult`: how the path
+    was found) and :attr:`trajectory` (:class:`~armswarm.path.Trajectory`: its timing); the search's
+    fields and ``path`` are read-only attributes of the plan itself.
 
     Attributes:
         success: error <= tol, the goal configuration is collision-free and within limits, and (with
@@ -84,35 +114,41 @@ class Plan:
     q: np.ndarray
     error: float
     clearance: float
-    iterations: int
-    evaluations: int
     time_s: float
-    history: np.ndarray
     method: str
     goal: np.ndarray
     tol: float
     start: np.ndarray
-    swarm_error: float
-    swarm_time_s: float
-    polished: bool
-    found_by: str = "swarm"
-    local_solves: int = 0
-    swarm_q: np.ndarray | None = None
-    swarm_success: bool = False
+    search: SearchReport = field(default_factory=SearchReport)
     rotation_error: float = math.nan
     goal_rotation: np.ndarray | None = None
     rot_tol: float | None = None
     seed: Any = None
     fixed_clearance: float = math.inf
-    from_swarm: bool = False
     robot: Robot | None = field(default=None, repr=False)
     scene: Scene | None = field(default=None, repr=False)
-    swarm_population: np.ndarray | None = field(default=None, repr=False)
-    swarm_population_cost: np.ndarray | None = field(default=None, repr=False)
-    path: np.ndarray | None = field(default=None, repr=False)
-    trajectory: Trajectory | None = field(default=None, repr=False)
     path_info: PathResult | None = field(default=None, repr=False)
-    swarm_best: list[np.ndarray] | None = field(default=None, repr=False)
+    trajectory: Trajectory | None = field(default=None, repr=False)
+
+    iterations = _search_attribute("iterations")
+    evaluations = _search_attribute("evaluations")
+    history = _search_attribute("history")
+    found_by = _search_attribute("found_by")
+    local_solves = _search_attribute("local_solves")
+    polished = _search_attribute("polished")
+    swarm_q = _search_attribute("swarm_q")
+    swarm_success = _search_attribute("swarm_success")
+    swarm_error = _search_attribute("swarm_error")
+    swarm_time_s = _search_attribute("swarm_time_s")
+    from_swarm = _search_attribute("from_swarm")
+    swarm_population = _search_attribute("swarm_population")
+    swarm_population_cost = _search_attribute("swarm_population_cost")
+    swarm_best = _search_attribute("swarm_best")
+
+    @property
+    def path(self) -> np.ndarray | None:
+        """(K, nq) certified waypoints from ``start`` to ``q`` (``path_info.path``), or None."""
+        return None if self.path_info is None else self.path_info.path
 
     def save_html(self, path: str | Path, *, swarm: bool = True, camera: Any = None) -> Path:
         """Write one self-contained HTML animation of this plan (:func:`armswarm.viz.save_plan_html`).
@@ -164,56 +200,26 @@ class Plan:
         return plan_iframe(self)
 
     def row(self) -> dict[str, Any]:
-        """The plan as flat named columns: scalars only (``q0..q{nq-1}`` for ``q``, in the order of
-        ``robot.joint_names``; ``path_waypoints`` and ``duration_s`` are None without a certified path,
-        ``rotation_error`` for a position goal), in a fixed order."""
-        out: dict[str, Any] = {
-            "success": bool(self.success), "status": self.status, "error": float(self.error),
-            "rotation_error": self._rotation_error(), "clearance": float(self.clearance),
-            "swarm_error": float(self.swarm_error), "swarm_success": bool(self.swarm_success),
-            "found_by": self.found_by, "local_solves": int(self.local_solves),
-            "polished": bool(self.polished), "iterations": int(self.iterations),
-            "evaluations": int(self.evaluations), "swarm_time_s": float(self.swarm_time_s),
-            "time_s": float(self.time_s), "method": self.method,
-            "seed": self.seed if isinstance(self.seed, (int, type(None))) else str(self.seed),
-        }
-        out.update({f"q{i}": float(v) for i, v in enumerate(self.q)})
-        out["path_waypoints"] = None if self.path is None else int(len(self.path))
-        out["duration_s"] = None if self.trajectory is None else float(self.trajectory.duration)
-        out["message"] = self.message
+        """The plan as flat named columns (:data:`FIELDS` with ``row=True``, in their order): scalars only,
+        ``q0..q{nq-1}`` for ``q`` in the order of ``robot.joint_names``; ``path_waypoints`` and
+        ``duration_s`` are None without a certified path, ``rotation_error`` for a position goal."""
+        out: dict[str, Any] = {}
+        for spec in FIELDS:
+            if spec.row:
+                value = spec.get(self)
+                if spec.name == "q":
+                    out.update({f"q{i}": float(v) for i, v in enumerate(value)})
+                else:
+                    out[spec.name] = value
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (lists and plain numbers). ``q``, ``start`` and ``path`` rows are in the order
-        of ``joint_names``; ``goal`` is a position of ``tip_frame``; ``rotation_error`` and ``rot_tol``
-        are None for position goals; ``trajectory`` is the timed motion as a ``JointTrajectory``-shaped
-        dict (:meth:`Trajectory.to_dict <armswarm.path.Trajectory.to_dict>`) or None."""
-        return {
-            "success": self.success, "status": self.status, "message": self.message,
-            "q": self.q.tolist(), "error": self.error, "clearance": _finite_or_none(self.clearance),
-            "fixed_clearance": _finite_or_none(self.fixed_clearance),
-            "iterations": self.iterations, "evaluations": self.evaluations, "time_s": self.time_s,
-            "swarm_error": _finite_or_none(self.swarm_error), "swarm_time_s": self.swarm_time_s,
-            "polished": self.polished, "found_by": self.found_by, "local_solves": self.local_solves,
-            "swarm_success": self.swarm_success, "rotation_error": self._rotation_error(),
-            "rot_tol": None if self.goal_rotation is None else self.rot_tol,
-            "joint_names": None if self.robot is None else list(self.robot.joint_names),
-            "tip_frame": None if self.robot is None else self.robot.tip,
-            "goal_rotation": None if self.goal_rotation is None else self.goal_rotation.tolist(),
-            "method": self.method, "goal": self.goal.tolist(), "tol": self.tol, "start": self.start.tolist(),
-            "seed": self.seed if isinstance(self.seed, (int, type(None))) else str(self.seed),
-            "path": None if self.path is None else self.path.tolist(),
-            "path_method": None if self.path_info is None else self.path_info.method,
-            "duration_s": None if self.trajectory is None else self.trajectory.duration,
-            "trajectory": None if self.trajectory is None else self.trajectory.to_dict(
-                None if self.robot is None else list(self.robot.joint_names)),
-            "robot": None if self.robot is None else self.robot.name,
-            "scene": None if self.scene is None else self.scene.name,
-        }
-
-    def _rotation_error(self) -> float | None:
-        """The orientation error for pose goals; None (JSON null, an empty CSV cell) for position goals."""
-        return None if self.goal_rotation is None else float(self.rotation_error)
+        """JSON-ready summary (:data:`FIELDS` with ``json=True``: lists, plain numbers, None for what is
+        not finite or not there). ``q``, ``start`` and ``path`` rows are in the order of ``joint_names``;
+        ``goal`` is a position of ``tip_frame``; ``rotation_error`` and ``rot_tol`` are None for position
+        goals; ``trajectory`` is the timed motion as a ``JointTrajectory``-shaped dict
+        (:meth:`Trajectory.to_dict <armswarm.path.Trajectory.to_dict>`) or None."""
+        return {spec.name: _json_value(spec.get(self)) for spec in FIELDS if spec.json}
 
     def summary(self) -> str:
         """A few readable lines for a terminal."""
@@ -261,6 +267,70 @@ def _in_notebook() -> bool:
     return shell is not None and getattr(shell, "kernel", None) is not None
 
 
-def _finite_or_none(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
 
+def _json_value(value: Any) -> Any:
+    """A plain JSON value: arrays as lists, non-finite numbers as None."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+@dataclass(frozen=True)
+class Field:
+    """One named value of a plan, in its plain form: a column of :meth:`Plan.row` (``row``), a key of
+    :meth:`Plan.to_dict` (``json``), or both."""
+
+    name: str
+    get: Callable[[Plan], Any]
+    row: bool = True
+    json: bool = True
+
+
+def _joint_names(p: Plan) -> list[str] | None:
+    return None if p.robot is None else list(p.robot.joint_names)
+
+
+def _rotation_error(p: Plan) -> float | None:
+    """The orientation error for pose goals; None (JSON null, an empty CSV cell) for position goals."""
+    return None if p.goal_rotation is None else float(p.rotation_error)
+
+
+# The one schema of a plan's plain forms: row() (the batch and sweep CSVs, the paper benchmark's rows)
+# and to_dict() (--json) are these, in this order.
+FIELDS: tuple[Field, ...] = (
+    Field("success", lambda p: bool(p.success)),
+    Field("status", lambda p: p.status),
+    Field("error", lambda p: float(p.error)),
+    Field("rotation_error", _rotation_error),
+    Field("clearance", lambda p: float(p.clearance)),
+    Field("fixed_clearance", lambda p: float(p.fixed_clearance), row=False),
+    Field("swarm_error", lambda p: float(p.swarm_error)),
+    Field("swarm_success", lambda p: bool(p.swarm_success)),
+    Field("found_by", lambda p: p.found_by),
+    Field("local_solves", lambda p: int(p.local_solves)),
+    Field("polished", lambda p: bool(p.polished)),
+    Field("iterations", lambda p: int(p.iterations)),
+    Field("evaluations", lambda p: int(p.evaluations)),
+    Field("swarm_time_s", lambda p: float(p.swarm_time_s)),
+    Field("time_s", lambda p: float(p.time_s)),
+    Field("method", lambda p: p.method),
+    Field("seed", lambda p: p.seed if isinstance(p.seed, (int, type(None))) else str(p.seed)),
+    Field("q", lambda p: np.asarray(p.q, dtype=float)),
+    Field("joint_names", _joint_names, row=False),
+    Field("tip_frame", lambda p: None if p.robot is None else p.robot.tip, row=False),
+    Field("goal", lambda p: np.asarray(p.goal, dtype=float), row=False),
+    Field("goal_rotation", lambda p: p.goal_rotation, row=False),
+    Field("tol", lambda p: float(p.tol), row=False),
+    Field("rot_tol", lambda p: None if p.goal_rotation is None else p.rot_tol, row=False),
+    Field("start", lambda p: np.asarray(p.start, dtype=float), row=False),
+    Field("path", lambda p: p.path, row=False),
+    Field("path_method", lambda p: None if p.path_info is None else p.path_info.method, row=False),
+    Field("path_waypoints", lambda p: None if p.path is None else int(len(p.path)), json=False),
+    Field("duration_s", lambda p: None if p.trajectory is None else float(p.trajectory.duration)),
+    Field("trajectory", lambda p: None if p.trajectory is None else p.trajectory.to_dict(_joint_names(p)), row=False),
+    Field("robot", lambda p: None if p.robot is None else p.robot.name, row=False),
+    Field("scene", lambda p: None if p.scene is None else p.scene.name, row=False),
+    Field("message", lambda p: p.message),
+)

@@ -35,6 +35,7 @@ the swarm goes on towards half its best cost, until its iteration budget.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import time
@@ -111,7 +112,37 @@ def singularity_repair(lower: np.ndarray, upper: np.ndarray, band_rad: float) ->
     return repair
 
 
-@dataclass
+@dataclass(frozen=True)
+class SeedSpares:
+    """More goal configurations from another batch of local solves (uniform seeds drawn from ``rng``,
+    converged below the goal cost ``converged``), the preferred first."""
+
+    rng: np.random.Generator
+    converged: float
+
+    def configurations(self, problem: Problem) -> list[np.ndarray]:
+        return _more_goal_configurations(problem, self.rng, self.converged)
+
+
+@dataclass(frozen=True)
+class MemberSpares:
+    """More goal configurations from the swarm's last population: its free members farther from the goal
+    (distinct from ``answer`` and ``others``, the answers already offered), at their nearest turns."""
+
+    answer: np.ndarray
+    population: np.ndarray
+    population_cost: np.ndarray
+    collision_weight: float
+    others: list[np.ndarray]
+
+    def configurations(self, problem: Problem) -> list[np.ndarray]:
+        free = np.nextafter(self.collision_weight, 0)
+        return [_nearest_turns(problem, m) for m in distinct_members(self.answer, self.population,
+                                                                     self.population_cost, free)
+                if all(np.linalg.norm(m - o) > DISTINCT_RAD for o in self.others)]
+
+
+@dataclass(frozen=True)
 class SearchResult:
     """What the search found.
 
@@ -131,7 +162,8 @@ class SearchResult:
         stopped_by_budget: the time budget ended the search.
         best_per_iteration: the swarm's best configuration after each iteration, 0 first.
         others: other goal configurations the search found (unpolished), for the path to choose from.
-        spares: builds more candidates (collision-free, farther from the goal) when a path needs them.
+        spares: where more candidates (collision-free, farther from the goal) come from when a path needs
+            them (:meth:`more_configurations`), or None.
     """
 
     q: np.ndarray
@@ -147,7 +179,12 @@ class SearchResult:
     stopped_by_budget: bool = False
     best_per_iteration: list[np.ndarray] = field(default_factory=list)
     others: list[np.ndarray] = field(default_factory=list)
-    spares: Callable[[], list[np.ndarray]] = field(default=list, repr=False)
+    spares: SeedSpares | MemberSpares | None = field(default=None, repr=False)
+
+    def more_configurations(self, problem: Problem) -> list[np.ndarray]:
+        """More free goal configurations for a path that cannot reach the first ones (built now: only a
+        path that needs them pays for them); none without :attr:`spares`."""
+        return [] if self.spares is None else self.spares.configurations(problem)
 
 
 def search_goal_configuration(problem: Problem, seed: Any) -> SearchResult:
@@ -250,15 +287,12 @@ def _local_first(problem: Problem, rng: np.random.Generator, deadline: float) ->
             seeds = rng.uniform(robot.lower, robot.upper, size=(LOCAL_BATCHES[-1], robot.nq))
             late = _solve_seeds(problem, seeds, converged, tally, rng)
             if late is not None:
-                if found is not None:
-                    late.swarm, late.best_per_iteration = found.swarm, found.best_per_iteration
-                late.iterations = tally.iterations
-                return late
+                swarm = {} if found is None else {"swarm": found.swarm, "best_per_iteration": found.best_per_iteration}
+                return dataclasses.replace(late, iterations=tally.iterations, **swarm)
     if found is None:  # out of time before the swarm ran: the closest configurations seen
         found = _unfinished(problem, tally, None, [], out_of_time=True)
-    found.stopped_by_budget = found.stopped_by_budget or time.perf_counter() > deadline
-    found.local_solves, found.evaluations, found.iterations = tally.solves, tally.evaluations, tally.iterations
-    return found
+    return dataclasses.replace(found, stopped_by_budget=found.stopped_by_budget or time.perf_counter() > deadline,
+                               local_solves=tally.solves, evaluations=tally.evaluations, iterations=tally.iterations)
 
 
 def _seed_batches(problem: Problem, rng: np.random.Generator, nearest: np.ndarray):
@@ -307,7 +341,7 @@ def _nearest_free_samples(problem: Problem, count: int) -> np.ndarray:
 
 
 def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _Tally,
-                 rng: np.random.Generator, found_by: str = "seeds") -> SearchResult | None:
+                 rng: np.random.Generator) -> SearchResult | None:
     """Local solves from ``seeds``; the first pass that brings some to the goal collision-free wins
     (the preferred of them), finished by the polish."""
     if not len(seeds):
@@ -331,9 +365,8 @@ def _solve_seeds(problem: Problem, seeds: np.ndarray, converged: float, tally: _
     tally.evaluations += checked[0]
     if pick is None:
         return None
-    found = _finish(problem, X[pick], found_by, tally, rng, converged)
-    found.others = [_nearest_turns(problem, q) for q in free_found]
-    return found
+    return _finish(problem, X[pick], "seeds", tally, rng, converged,
+                   others=[_nearest_turns(problem, q) for q in free_found])
 
 
 def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: float, converged: float,
@@ -383,10 +416,8 @@ def _swarm_on_manifold(problem: Problem, rng: np.random.Generator, deadline: flo
     tally.solves += int(result.n_evals)
     tally.iterations += result.n_iter
     if winner:
-        found = _finish(problem, winner[0], "swarm", tally, rng, converged)
-        found.swarm, found.q_swarm, found.best_per_iteration = result, winner[0], best_per_iteration
-        found.iterations = tally.iterations
-        return found
+        return _finish(problem, winner[0], "swarm", tally, rng, converged, swarm=result, q_swarm=winner[0],
+                       best_per_iteration=best_per_iteration, iterations=tally.iterations)
     return _unfinished(problem, tally, result, best_per_iteration, out_of_time[0])
 
 
@@ -407,12 +438,11 @@ def _unfinished(problem: Problem, tally: _Tally, result: OptimizeResult | None, 
                         best_per_iteration=best_per_iteration)
 
 
-def _more_goal_configurations(problem: Problem, rng: np.random.Generator, converged: float,
-                              seeds: int = SPARE_SEEDS) -> list[np.ndarray]:
+def _more_goal_configurations(problem: Problem, rng: np.random.Generator, converged: float) -> list[np.ndarray]:
     """Collision-free goal configurations from another batch of local solves (uniform seeds), the
     preferred first: candidates for a path when the first goal configurations cannot be reached."""
     robot, world = problem.search.robot, problem.search
-    X, costs, _ = solve_batch(robot, problem.goal, rng.uniform(robot.lower, robot.upper, size=(seeds, robot.nq)),
+    X, costs, _ = solve_batch(robot, problem.goal, rng.uniform(robot.lower, robot.upper, size=(SPARE_SEEDS, robot.nq)),
                               target=converged, max_steps=SEED_STEPS)
     on_goal = X[costs <= converged]
     free = on_goal[~world.in_collision_fast_first(on_goal)] if len(on_goal) else on_goal
@@ -442,18 +472,18 @@ def _nearest_turns(problem: Problem, q: np.ndarray) -> np.ndarray:
 
 
 def _finish(problem: Problem, q: np.ndarray, found_by: str, tally: _Tally, rng: np.random.Generator,
-            converged: float) -> SearchResult:
+            converged: float, **more: Any) -> SearchResult:
     """A collision-free configuration on the goal, polished (it stays free); should a path find no way
-    to it, more goal configurations come from another batch of local solves (``spares``)."""
+    to it, more goal configurations come from another batch of local solves (``spares``). ``more``:
+    other fields of the :class:`SearchResult`."""
     q_fine = polish(problem.search, problem.goal, q)[0] if problem.settings.polish else q
     polished = not np.array_equal(q_fine, q)
-    found = SearchResult(_nearest_turns(problem, q_fine), found_by, True, polished, _collision_weight(problem),
-                         local_solves=tally.solves, evaluations=tally.evaluations)
-    found.spares = lambda: _more_goal_configurations(problem, rng, converged)
-    return found
+    return SearchResult(_nearest_turns(problem, q_fine), found_by, True, polished, _collision_weight(problem),
+                        **{"local_solves": tally.solves, "evaluations": tally.evaluations, **more},
+                        spares=SeedSpares(rng, converged))
 
 
-def _swarm_first(problem: Problem, seed: Any, deadline: float, x0: np.ndarray | None = None) -> SearchResult:
+def _swarm_first(problem: Problem, seed: Any, deadline: float) -> SearchResult:
     """The swarm, then the polish, coarse to fine (module docstring), until ``deadline``."""
     settings, goal, world = problem.settings, problem.goal, problem.search
     objective = GoalObjective(world, goal, penalty=settings.penalty)
@@ -474,10 +504,7 @@ def _swarm_first(problem: Problem, seed: Any, deadline: float, x0: np.ndarray | 
             return True
         return bool(user_callback(state)) if user_callback is not None else False
 
-    options = settings.swarm
-    if x0 is not None:
-        options = options.replace(x0=x0[: options.pop_size])
-    solver = Solver(objective, problem.bounds, seed=seed, repair=repair, options=options)
+    solver = Solver(objective, problem.bounds, seed=seed, repair=repair, options=settings.swarm)
     result = solver.run(target=problem.handover, callback=callback)
     q_best = np.asarray(result.x, dtype=float)
     found_free = result.fun < objective.collision_weight
@@ -501,14 +528,7 @@ def _swarm_first(problem: Problem, seed: Any, deadline: float, x0: np.ndarray | 
     met = found_free and goal.met(*goal_errors(world.robot, goal, q))
     goal_cost = max(problem.handover, goal.swarm_target)
     others = distinct_members(q, result.population, result.population_fun, goal_cost)
-
-    def spares() -> list[np.ndarray]:  # free members farther from the goal: only when a path needs them
-        free = np.nextafter(objective.collision_weight, 0)
-        return [_nearest_turns(problem, m) for m in distinct_members(q_raw, result.population, result.population_fun,
-                                                                     free)
-                if all(np.linalg.norm(m - o) > DISTINCT_RAD for o in others_raw)]
-
-    q_raw, others_raw = q, others
+    spares = MemberSpares(q, result.population, result.population_fun, float(objective.collision_weight), others)
     if found_free:
         q, others = _nearest_turns(problem, q), [_nearest_turns(problem, o) for o in others]
     else:
