@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,49 +41,25 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
     stays ``q_best``.
     """
     t0 = time.perf_counter()
-    world = motion.world
     if planner.fast_model_first:  # the compiled planner on the fast model; the sampled one where it fails
         fast = fast_path(motion, start, q_best, rng, max_iter=max_iter)
         if fast is not None:
             return q_best, dataclasses.replace(fast, time_s=time.perf_counter() - t0)
-
-    def distance(q: np.ndarray) -> float:
-        return float(np.linalg.norm(q - start))
-
-    by_distance = sorted([q_best, *others], key=distance)
-
-    def finished(q: np.ndarray) -> np.ndarray | None:
-        """The candidate as a goal configuration: the best as it is, others polished and re-checked."""
-        if q is q_best:
-            return q
-        if refine:
-            q, _ = polish(world, goal, q)
-        return q if goal.met(*goal_errors(world.robot, goal, q)) else None
-
+    candidates = _Candidates(motion, goal, start, q_best, refine)
+    by_distance = sorted([q_best, *others], key=candidates.distance)
     for candidate in by_distance:
         if not motion.segment_free(start, candidate):
             continue
-        q = finished(candidate)
+        q = candidates.finished(candidate)
         # a candidate the polish left as it was keeps its sampled check; every one gets the proof
         if q is not None and (q is candidate or motion.segment_free(start, q)) \
                 and motion.certify(np.array([start, q]))[0]:
             return q, straight_path(start, q, time.perf_counter() - t0)
 
-    def distinct(candidates: Iterator[np.ndarray], tried: list[np.ndarray], count: int) -> list[np.ndarray]:
-        """Up to ``count`` finished candidates, none within DISTINCT_RAD of another or of ``tried``
-        (polishing two members may reach the same configuration: the swarm's own best, say)."""
-        out: list[np.ndarray] = []
-        for q in map(finished, candidates):
-            if q is not None and all(np.linalg.norm(q - t) > DISTINCT_RAD for t in [*tried, *out]):
-                out.append(q)
-                if len(out) == count:
-                    break
-        return out
-
     def search(targets: list[np.ndarray], left_s: float) -> PathResult:
         return planner(motion, start, np.array(targets), rng, max_iter=max_iter, time_budget_s=left_s)
 
-    roots = distinct(iter(by_distance), [], RRT_GOAL_ATTEMPTS)
+    roots = candidates.distinct(by_distance, [], RRT_GOAL_ATTEMPTS)
     if not roots:
         return q_best, PathResult(None, "none", float("nan"), float("nan"), 0, time.perf_counter() - t0,
                                   "no goal configuration survived the polish")
@@ -90,7 +67,7 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
     attempts = 1
     left_s = budget_s - (time.perf_counter() - t0)
     if found.path is None and left_s > 0:
-        spare_roots = distinct(iter(sorted(spares(), key=distance)), roots, RRT_GOAL_ATTEMPTS)
+        spare_roots = candidates.distinct(sorted(spares(), key=candidates.distance), roots, RRT_GOAL_ATTEMPTS)
         if spare_roots:
             iterations = found.iterations
             found = search(spare_roots, left_s)
@@ -103,3 +80,37 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
         return q_best, found
     reached = found.path[-1]
     return reached, dataclasses.replace(found, time_s=time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class _Candidates:
+    """Goal configurations as a path may use them: the search's best as it is, others polished and re-checked."""
+
+    motion: MotionChecker
+    goal: Goal
+    start: np.ndarray
+    q_best: np.ndarray
+    refine: bool
+
+    def distance(self, q: np.ndarray) -> float:
+        return float(np.linalg.norm(q - self.start))
+
+    def finished(self, q: np.ndarray) -> np.ndarray | None:
+        """The candidate as a goal configuration: the best as it is, others polished and re-checked."""
+        if q is self.q_best:
+            return q
+        world = self.motion.world
+        if self.refine:
+            q, _ = polish(world, self.goal, q)
+        return q if self.goal.met(*goal_errors(world.robot, self.goal, q)) else None
+
+    def distinct(self, candidates: Iterable[np.ndarray], tried: list[np.ndarray], count: int) -> list[np.ndarray]:
+        """Up to ``count`` finished candidates, none within DISTINCT_RAD of another or of ``tried``
+        (polishing two members may reach the same configuration: the swarm's own best, say)."""
+        out: list[np.ndarray] = []
+        for q in map(self.finished, candidates):
+            if q is not None and all(np.linalg.norm(q - t) > DISTINCT_RAD for t in [*tried, *out]):
+                out.append(q)
+                if len(out) == count:
+                    break
+        return out

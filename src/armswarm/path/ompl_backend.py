@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -45,7 +46,6 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
     ``max_iter`` is not read."""
     if not ompl_available():
         raise InvalidInputError("path_planner='ompl:...' needs OMPL's Python bindings: pip install 'armswarm[ompl]'")
-    from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
 
@@ -54,6 +54,44 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
         ou.RNG.setSeed(int(rng.integers(1, 2**31)))
         _seeded.append(1)
     t0 = time.perf_counter()
+    n = motion.robot.nq
+    setup, _uses = _setup(motion, start, goal)
+    setup.setPlanner(getattr(og, planner)(setup.getSpaceInformation()))
+    solved = setup.solve(float(time_budget_s))
+    exact = bool(solved) and setup.haveExactSolutionPath()
+    if not exact:
+        return PathResult(None, "none", math.nan, math.nan, 0, time.perf_counter() - t0,
+                          f"OMPL {planner} found no collision-free path in {time.perf_counter() - t0:.2f} s")
+    states = setup.getSolutionPath().getStates()
+    raw = np.array([[s[j] for j in range(n)] for s in states])
+    setup.simplifySolution(max(0.0, time_budget_s - (time.perf_counter() - t0)))
+    states = setup.getSolutionPath().getStates()
+    smooth = np.array([[s[j] for j in range(n)] for s in states])
+    ends = np.atleast_2d(goal)
+    smooth[0], smooth[-1] = start, ends[np.argmin(np.linalg.norm(ends - smooth[-1], axis=1))]  # bit for bit
+    fast = motion.world.fast
+    if fast is not None and fast.certify(smooth):  # proven on the fast model: no coal proof needed
+        repaired = 0
+    else:
+        smooth, repaired, _ = prove_and_repair(motion, smooth, rng, max_iter=10_000, deadline=t0 + time_budget_s)
+    elapsed = time.perf_counter() - t0
+    if smooth is None:
+        return PathResult(None, "none", path_length(raw), math.nan, 0, elapsed,
+                          f"OMPL {planner} found a path, but a segment of it failed the collision proof after "
+                          "re-planning")
+    note = f", {plural(repaired, 'segment')} re-planned for the proof" if repaired else ""
+    return PathResult(smooth, f"ompl:{planner}", path_length(raw), path_length(smooth), 0, elapsed,
+                      f"OMPL {planner} path, {len(raw)} -> {len(smooth)} waypoints after simplification{note}",
+                      certified=True)
+
+
+def _setup(motion: MotionChecker, start: np.ndarray, goal: np.ndarray) -> tuple[Any, tuple[Any, ...]]:
+    """OMPL's ``SimpleSetup`` of the problem: the joint box, our validity check (the fast model first,
+    coal where it cannot prove a state free) at our joint resolution, the start and the goal states;
+    and the objects it uses, for the caller to hold while it plans."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
     robot, world = motion.robot, motion.world
     n = robot.nq
     space = ob.RealVectorStateSpace(n)
@@ -65,11 +103,10 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
     setup = og.SimpleSetup(space)
     to_pin = robot.to_pinocchio if robot.model.nq != robot.model.nv else None
     buffer = np.empty(n)
-
     fast = world.fast
     free_cap = 1e-6 * robot.reach
 
-    def valid(state) -> bool:  # the fast model first: coal only where it cannot prove the state free
+    def valid(state) -> bool:
         for j in range(n):
             buffer[j] = state[j]
         if fast is not None and fast.free_one(buffer, free_cap):
@@ -90,30 +127,4 @@ def plan_path_ompl(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, r
             b[j] = float(g[j])
         goals.addState(b)
     setup.setGoal(goals)
-    setup.setPlanner(getattr(og, planner)(information))
-    solved = setup.solve(float(time_budget_s))
-    exact = bool(solved) and setup.haveExactSolutionPath()
-    if not exact:
-        return PathResult(None, "none", math.nan, math.nan, 0, time.perf_counter() - t0,
-                          f"OMPL {planner} found no collision-free path in {time.perf_counter() - t0:.2f} s")
-    states = setup.getSolutionPath().getStates()
-    raw = np.array([[s[j] for j in range(n)] for s in states])
-    setup.simplifySolution(max(0.0, time_budget_s - (time.perf_counter() - t0)))
-    states = setup.getSolutionPath().getStates()
-    smooth = np.array([[s[j] for j in range(n)] for s in states])
-    ends = np.atleast_2d(goal)
-    smooth[0], smooth[-1] = start, ends[np.argmin(np.linalg.norm(ends - smooth[-1], axis=1))]  # bit for bit
-    deadline = t0 + time_budget_s
-    if fast is not None and fast.certify(smooth):  # proven on the fast model: no coal proof needed
-        repaired = 0
-    else:
-        smooth, repaired, _ = prove_and_repair(motion, smooth, rng, max_iter=10_000, deadline=deadline)
-    elapsed = time.perf_counter() - t0
-    if smooth is None:
-        return PathResult(None, "none", path_length(raw), math.nan, 0, elapsed,
-                          f"OMPL {planner} found a path, but a segment of it failed the collision proof after "
-                          "re-planning")
-    note = f", {plural(repaired, 'segment')} re-planned for the proof" if repaired else ""
-    return PathResult(smooth, f"ompl:{planner}", path_length(raw), path_length(smooth), 0, elapsed,
-                      f"OMPL {planner} path, {len(raw)} -> {len(smooth)} waypoints after simplification{note}",
-                      certified=True)
+    return setup, (space, bounds, valid)

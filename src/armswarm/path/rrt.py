@@ -125,12 +125,8 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
         if time.perf_counter() > deadline:
             return None, it
         if it == RETREAT_AFTER:
-            for tree, other in ((trees[0], goals[0]), (trees[1], start)):
-                for root in range(tree.roots):
-                    for chain in retreat_chains(motion, tree.nodes[root], other):
-                        parent = root
-                        for q in chain:
-                            parent = tree.add(q, parent, in_margin(q))
+            _grow_retreat_chains(motion, trees[0], goals[0])
+            _grow_retreat_chains(motion, trees[1], start)
         a, b = trees[(it + 1) % 2], trees[it % 2]  # alternate which tree explores
         if rng.random() < goal_bias:
             target = b.nodes[int(rng.integers(b.roots)) if b.roots > 1 else 0]
@@ -152,6 +148,16 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
                     path = path[::-1]
                 return path, it
     return None, max_iter
+
+
+def _grow_retreat_chains(motion: MotionChecker, tree: _Tree, away_from: np.ndarray) -> None:
+    """Add to ``tree`` the retreat chains of each of its roots (the tip backed out in straight lines,
+    :func:`~armswarm.path.retreat.retreat_chains`), away from ``away_from``, the other tree's root."""
+    for root in range(tree.roots):
+        for chain in retreat_chains(motion, tree.nodes[root], away_from):
+            parent = root
+            for q in chain:
+                parent = tree.add(q, parent, motion.in_margin(q))
 
 
 def shortcut(motion: MotionChecker, path: np.ndarray, rng: np.random.Generator, *, attempts: int = 200,
