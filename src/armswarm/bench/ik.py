@@ -24,7 +24,6 @@ family) and ``..._summary.png`` (verified success against median time, log x).
 
 from __future__ import annotations
 
-import csv
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -39,6 +38,7 @@ from ..scene import Box, Scene
 from ..tables import markdown_table
 from .clutter_targets import load_or_sample
 from .exact_check import ExactPoseChecker
+from .rows import by_group_and_system, write_csv
 
 SYSTEMS = ("armswarm", "klampt", "pyroboplan", "dls-restarts")
 ALL_SYSTEMS = (*SYSTEMS, "scipy-de", "armswarm-swarm")
@@ -137,19 +137,13 @@ def run(robot_name: str = "panda", families: Sequence[str] = FAMILIES, n_targets
 
 def summarise(rows: Sequence[dict]) -> list[dict]:
     out = []
-    systems = list(dict.fromkeys(r["system"] for r in rows))
-    families = list(dict.fromkeys(r["family"] for r in rows))
-    for family in [*families, "all"]:
-        for system in systems:
-            sel = [r for r in rows if r["system"] == system and (family == "all" or r["family"] == family)]
-            if not sel:
-                continue
-            t = np.array([float(r["time_s"]) for r in sel])
-            out.append({"system": system, "family": family, "targets": len(sel),
-                        "claimed_pct": 100 * np.mean([_bool(r["claimed"]) for r in sel]),
-                        "verified_pct": 100 * np.mean([_bool(r["verified"]) for r in sel]),
-                        "median_ms": float(np.median(t) * 1e3), "p95_ms": float(np.percentile(t, 95) * 1e3),
-                        "false_successes": int(sum(_bool(r["false_success"]) for r in sel))})
+    for family, system, sel in by_group_and_system(rows, "family"):
+        t = np.array([float(r["time_s"]) for r in sel])
+        out.append({"system": system, "family": family, "targets": len(sel),
+                    "claimed_pct": 100 * np.mean([_bool(r["claimed"]) for r in sel]),
+                    "verified_pct": 100 * np.mean([_bool(r["verified"]) for r in sel]),
+                    "median_ms": float(np.median(t) * 1e3), "p95_ms": float(np.percentile(t, 95) * 1e3),
+                    "false_successes": int(sum(_bool(r["false_success"]) for r in sel))})
     return out
 
 
@@ -170,10 +164,7 @@ def write_outputs(rows: Sequence[dict], out_dir: str | Path, stem: str, title: s
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"csv": out / f"{stem}.csv", "md": out / f"{stem}_summary.md", "png": out / f"{stem}_summary.png"}
-    with paths["csv"].open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(rows, paths["csv"], list(rows[0]))
     summary = summarise(rows)
     paths["md"].write_text(markdown(summary, title))
     plot(summary, paths["png"], title)

@@ -3,7 +3,6 @@ published figures beside the measured ones."""
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -11,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..tables import markdown_table
+from .rows import by_group_and_system, columns, write_csv
 
 #: VAMP's own published figures (resources/README.md of KavrakiLab/vamp), quoted in the Markdown.
 VAMP_PUBLISHED = ("VAMP's published figures (KavrakiLab/vamp resources/README.md; RRT-Connect with its "
@@ -25,21 +25,17 @@ VAMP_PUBLISHED = ("VAMP's published figures (KavrakiLab/vamp resources/README.md
 def summarise(rows: Sequence[dict]) -> list[dict]:
     """Per scenario (then "all") and system: problems, paths found and valid, wall-time median and p95."""
     out = []
-    for scenario in [*dict.fromkeys(r["scenario"] for r in rows), "all"]:
-        for system in dict.fromkeys(r["system"] for r in rows):
-            sel = [r for r in rows if r["system"] == system and (scenario == "all" or r["scenario"] == scenario)]
-            if not sel:
-                continue
-            t = np.array([r["time_ms"] for r in sel])
-            valid = [r for r in sel if r["valid"]]
-            own = [r["planner_time_ms"] for r in sel if math.isfinite(r["planner_time_ms"])]
-            out.append({"scenario": scenario, "system": system, "problems": len(sel),
-                        "found": sum(bool(r["found"]) for r in sel), "valid": len(valid),
-                        "colliding": sum(r["found"] and r["exact_free"] is False for r in sel),
-                        "bad_ends": sum(r["found"] and r["ends_ok"] is False for r in sel),
-                        "median_ms": float(np.median(t)), "p95_ms": float(np.percentile(t, 95)),
-                        "median_own_ms": float(np.median(own)) if own else math.nan,
-                        "median_length": float(np.median([r["length_rad"] for r in valid])) if valid else math.nan})
+    for scenario, system, sel in by_group_and_system(rows, "scenario"):
+        t = np.array([r["time_ms"] for r in sel])
+        valid = [r for r in sel if r["valid"]]
+        own = [r["planner_time_ms"] for r in sel if math.isfinite(r["planner_time_ms"])]
+        out.append({"scenario": scenario, "system": system, "problems": len(sel),
+                    "found": sum(bool(r["found"]) for r in sel), "valid": len(valid),
+                    "colliding": sum(r["found"] and r["exact_free"] is False for r in sel),
+                    "bad_ends": sum(r["found"] and r["ends_ok"] is False for r in sel),
+                    "median_ms": float(np.median(t)), "p95_ms": float(np.percentile(t, 95)),
+                    "median_own_ms": float(np.median(own)) if own else math.nan,
+                    "median_length": float(np.median([r["length_rad"] for r in valid])) if valid else math.nan})
     return out
 
 
@@ -144,11 +140,7 @@ def write_outputs(rows: Sequence[dict], out_dir: str | Path, left_out: Mapping[s
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"csv": out / f"{stem}.csv", "md": out / f"{stem}.md"}
-    fields = list(dict.fromkeys(k for r in rows for k in r)) or ["system", "scenario", "problem"]
-    with paths["csv"].open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(rows, paths["csv"], columns(rows) or ["system", "scenario", "problem"])
     paths["md"].write_text(markdown(rows, left_out, title))
     if rows and plot(rows, out / f"{stem}_times.png"):
         paths["png"] = out / f"{stem}_times.png"

@@ -19,7 +19,6 @@ by run in one process.
 
 from __future__ import annotations
 
-import csv
 import functools
 import json
 import time
@@ -41,6 +40,7 @@ from ..robot import Robot
 from ..scenarios import PAPER_GOAL, paper_scene
 from ..scene import Scene
 from ..tables import markdown_table
+from .rows import write_csv
 
 SCENES = (0, 1, 2)
 SCENE_TITLES = {0: "Table 3: free space", 1: "Table 4: one obstacle", 2: "Table 5: two obstacles"}
@@ -317,12 +317,7 @@ def report(rows: Sequence[RunRow]) -> str:
 def write_runs_csv(rows: Sequence[RunRow], path: Path) -> Path:
     """One CSV row per run, every :class:`RunRow` field but the history."""
     fields = [f for f in RunRow.__dataclass_fields__ if f != "history"]
-    with path.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=fields)
-        writer.writeheader()
-        for r in rows:
-            writer.writerow({k: v for k, v in asdict(r).items() if k != "history"})
-    return path
+    return write_csv(({k: v for k, v in asdict(r).items() if k != "history"} for r in rows), path, fields)
 
 
 def write_outputs(rows: Sequence[RunRow], out_dir: str | Path) -> dict[str, Path]:

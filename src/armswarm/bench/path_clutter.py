@@ -33,7 +33,6 @@ that fails is a colliding path, not a success. Times are wall times of the plann
 
 from __future__ import annotations
 
-import csv
 import math
 import time
 from collections.abc import Sequence
@@ -48,6 +47,8 @@ from ..problem import search_robot
 from ..tables import markdown_table
 from .clutter_targets import load_or_sample
 from .ik import variant_seeds
+from .rows import by_group_and_system
+from .rows import write_csv as rows_csv
 
 # The Panda SRDF's "default" (ready) state, panda_joint1..7.
 PANDA_READY = np.array([0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398])
@@ -279,27 +280,18 @@ def run(families: Sequence[str] = FAMILIES, variants: int = 3, per_scene: int = 
 
 def write_csv(rows: Sequence[dict], path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fields = list(dict.fromkeys(k for r in rows for k in r))
-    with path.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
-    return path
+    return rows_csv(rows, path)
 
 
 def summarise(rows: Sequence[dict]) -> list[dict]:
     out = []
-    for family in [*dict.fromkeys(r["family"] for r in rows), "all"]:
-        for system in dict.fromkeys(r["system"] for r in rows):
-            sel = [r for r in rows if r["system"] == system and (family == "all" or r["family"] == family)]
-            if not sel:
-                continue
-            t = np.array([r["time_s"] for r in sel])
-            ok = [r for r in sel if r["found"] and not r["colliding"]]
-            out.append({"family": family, "system": system, "problems": len(sel),
-                        "found_pct": 100 * len(ok) / len(sel), "colliding": sum(r["colliding"] for r in sel),
-                        "median_ms": float(np.median(t) * 1e3), "p95_ms": float(np.percentile(t, 95) * 1e3),
-                        "median_length": float(np.median([r["length"] for r in ok])) if ok else math.nan})
+    for family, system, sel in by_group_and_system(rows, "family"):
+        t = np.array([r["time_s"] for r in sel])
+        ok = [r for r in sel if r["found"] and not r["colliding"]]
+        out.append({"family": family, "system": system, "problems": len(sel),
+                    "found_pct": 100 * len(ok) / len(sel), "colliding": sum(r["colliding"] for r in sel),
+                    "median_ms": float(np.median(t) * 1e3), "p95_ms": float(np.percentile(t, 95) * 1e3),
+                    "median_length": float(np.median([r["length"] for r in ok])) if ok else math.nan})
     return out
 
 
