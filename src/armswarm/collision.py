@@ -2,8 +2,8 @@
 
 :class:`CollisionWorld` holds the robot's collision geometries and the scene's obstacles as one
 Pinocchio ``GeometryModel`` with its collision pairs: every robot geometry against every obstacle,
-plus the robot's self-collision pairs (see :func:`self_collision_pairs`) when ``self_collision`` is
-on. It is built once per (robot, scene, self_collision, margin) and cached by the robot
+plus the robot's self-collision pairs (see :func:`~armswarm.robot_loaders.self_collision_pairs`) when
+``self_collision`` is on. It is built once per (robot, scene, self_collision, margin) and cached by the robot
 (:meth:`Robot.collision_world <armswarm.Robot.collision_world>`); the objective, the polish and the
 path code take it instead of the robot, the scene and the flags one by one.
 
@@ -34,6 +34,9 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidInputError, SceneError
+from .robot_loaders import adjacent_joints as adjacent_joints  # re-exported, as the two below
+from .robot_loaders import drop_touching_pairs as drop_touching_pairs
+from .robot_loaders import self_collision_pairs as self_collision_pairs
 from .scene import Scene
 
 # The most obstacle pieces (coal geometries) within the arm's reach a world is built with. Pinocchio's
@@ -94,58 +97,6 @@ def default_threads() -> int:
     if threads < 1:
         raise InvalidInputError(f"ARMSWARM_COLLISION_THREADS must be a whole number >= 1, got {value!r}")
     return threads
-
-
-def adjacent_joints(model: pin.Model, joint_a: int, joint_b: int) -> bool:
-    """True when two joints carry geometry that touches by construction (same or parent/child)."""
-    return joint_a == joint_b or model.parents[joint_a] == joint_b or model.parents[joint_b] == joint_a
-
-
-def self_collision_pairs(
-    model: pin.Model, geometry: pin.GeometryModel, reference: np.ndarray, srdf_path: str | None = None
-) -> tuple[list[tuple[int, int]], list[tuple[str, str]]]:
-    """Self-collision pairs: geometries on non-adjacent joints, minus SRDF-disabled pairs.
-
-    Without an SRDF, pairs already in contact at ``reference`` (a Pinocchio configuration) are
-    dropped as well (they would make every configuration collide) and returned as the second
-    list, so the caller can say so.
-    """
-    candidate = pin.GeometryModel()
-    for obj in geometry.geometryObjects:
-        candidate.addGeometryObject(obj)
-    n = geometry.ngeoms
-    for a in range(n):
-        for b in range(a + 1, n):
-            ja, jb = geometry.geometryObjects[a].parentJoint, geometry.geometryObjects[b].parentJoint
-            if not adjacent_joints(model, ja, jb):
-                candidate.addCollisionPair(pin.CollisionPair(a, b))
-    pairs = [(p.first, p.second) for p in candidate.collisionPairs]
-    if srdf_path is not None:
-        pin.removeCollisionPairs(model, candidate, srdf_path)
-        return [(p.first, p.second) for p in candidate.collisionPairs], []
-    return drop_touching_pairs(model, geometry, pairs, reference)
-
-
-def drop_touching_pairs(
-    model: pin.Model, geometry: pin.GeometryModel, pairs: list[tuple[int, int]], reference: np.ndarray
-) -> tuple[list[tuple[int, int]], list[tuple[str, str]]]:
-    """Split ``pairs`` into those apart at ``reference`` (kept) and the names of those in contact."""
-    if not pairs:
-        return [], []
-    probe = pin.GeometryModel()
-    for obj in geometry.geometryObjects:
-        probe.addGeometryObject(obj)
-    for a, b in pairs:
-        probe.addCollisionPair(pin.CollisionPair(a, b))
-    data, gdata = model.createData(), pin.GeometryData(probe)
-    pin.computeCollisions(model, data, probe, gdata, reference, False)
-    kept, dropped = [], []
-    for k, (a, b) in enumerate(pairs):
-        if gdata.collisionResults[k].isCollision():
-            dropped.append((geometry.geometryObjects[a].name, geometry.geometryObjects[b].name))
-        else:
-            kept.append((a, b))
-    return kept, dropped
 
 
 class ArmModel(Protocol):

@@ -8,10 +8,10 @@ every batched query also accepts one configuration of shape (nq,). Positions are
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import os
-import xml.etree.ElementTree as ET
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -22,15 +22,21 @@ import numpy as np
 import pinocchio as pin
 
 from . import checks
-from .collision import CollisionWorld, drop_touching_pairs, self_collision_pairs
-from .errors import (
-    FrameNotFoundError,
-    InvalidInputError,
-    RobotFileNotFoundError,
-    RobotModelError,
-    UnknownChoiceError,
-)
+from .collision import CollisionWorld
+from .errors import FrameNotFoundError, InvalidInputError, RobotModelError
 from .kinematics import KinematicChain, chain_to, forward, is_prismatic
+from .robot_loaders import MAX_FINGER_JOINTS as MAX_FINGER_JOINTS  # re-exported, as gripper_fingers
+from .robot_loaders import (
+    RobotParts,
+    drop_touching_pairs,
+    parts_from_pinocchio,
+    parts_from_urdf,
+    pinocchio_parts,
+    read_named_states,
+    read_urdf_file,
+    self_collision_pairs,
+)
+from .robot_loaders import gripper_fingers as gripper_fingers
 from .scene import ObstacleLike, Scene, as_scene
 
 _MAX_CACHED_WORLDS = 64
@@ -38,16 +44,6 @@ _HUGE_LIMIT = 1e10  # URDF parsers write +-DBL_MAX for "no limit"
 # The range of a joint that turns without limit: two turns, so that from anywhere in [-pi, pi] the short way
 # to any placement of the joint stays inside it.
 FREE_TURNS_RAD = 2 * math.pi
-
-
-def _parse_urdf_xml(text: str, source: str) -> ET.Element:
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise RobotModelError(f"malformed URDF XML in {source}: {exc}") from None
-    if root.tag != "robot":
-        raise RobotModelError(f"{source} is not a URDF: the root element is <{root.tag}>, expected <robot>")
-    return root
 
 
 class Robot:
@@ -100,120 +96,59 @@ class Robot:
         urdf_path: str | os.PathLike | None = None,
     ):
         if not isinstance(urdf_text, str):
-            if _pinocchio_parts(urdf_text) is not None:  # aw.Robot(RobotWrapper): the same as from_pinocchio
-                self._init_from_pinocchio(urdf_text, None, None, tip=tip, srdf=srdf, locked_joints=locked_joints)
+            if pinocchio_parts(urdf_text) is not None:  # aw.Robot(RobotWrapper): the same as from_pinocchio
+                self._build(parts_from_pinocchio(urdf_text, None, None, tip=tip, srdf=srdf,
+                                                 locked_joints=locked_joints))
                 return
             raise InvalidInputError(
                 "Robot() takes URDF text (or a pin.RobotWrapper / (model, collision_model)); use "
                 "aw.Robot.from_urdf(path), aw.load_robot(name) or aw.Robot.from_pinocchio(...), "
                 f"got {type(urdf_text).__name__}")
-        root = _parse_urdf_xml(urdf_text, source)
-        self.name = root.get("name", "robot")
-        self.urdf_text = urdf_text
-        self.source = source
-        self.urdf_path = None if urdf_path is None else Path(urdf_path).resolve()
-        dirs = [str(Path(d).resolve()) for d in (package_dirs or [])]
-        if self.urdf_path is not None:
-            dirs.append(str(self.urdf_path.parent))
-        self.package_dirs = tuple(dirs)
-        self.visual_model: pin.GeometryModel | None = None
-        self._pinocchio_models: tuple | None = None
-        self._init_args: dict[str, Any] = dict(
-            tip=tip, package_dirs=dirs, srdf=None if srdf is None else str(srdf),
-            locked_joints=None if locked_joints is None else dict(locked_joints), source=source,
-            urdf_path=None if self.urdf_path is None else str(self.urdf_path),
-        )
-        try:
-            if self.urdf_path is not None:  # from the file, so relative mesh paths resolve
-                model = pin.buildModelFromUrdf(str(self.urdf_path))
-                geometry = pin.buildGeomFromUrdf(model, str(self.urdf_path), pin.COLLISION, package_dirs=list(dirs))
-            else:
-                model = pin.buildModelFromXML(urdf_text)
-                geometry = pin.buildGeomFromUrdfString(model, urdf_text, pin.COLLISION, package_dirs=list(dirs))
-        except (ValueError, RuntimeError) as exc:
-            raise RobotModelError(f"cannot build a robot from {source}: {exc}") from None
-        self._setup(model, geometry, tip, srdf, locked_joints)
+        self._build(parts_from_urdf(urdf_text, tip=tip, package_dirs=package_dirs, srdf=srdf,
+                                    locked_joints=locked_joints, source=source, urdf_path=urdf_path))
 
-    def _setup(self, model: pin.Model, geometry: pin.GeometryModel, tip: str | None,
-               srdf: str | os.PathLike | None, locked_joints: Mapping[str, float] | None) -> None:
-        """Lock joints, check the model, read the SRDF and bind (shared by URDF and Pinocchio robots)."""
-        source = self.source
-        if tip is None and locked_joints is None:  # a chain that ends in a gripper: lock its fingers
-            gripper = gripper_fingers(model)
-            if gripper is not None:
-                locked_joints, tip = gripper
-        self.locked_joints: dict[str, float] = dict(locked_joints or {})
-        if locked_joints:
-            model, (geometry, *visual) = self._lock(
-                model, [geometry] + ([self.visual_model] if self.visual_model is not None else []),
-                locked_joints, source)
-            if visual:
-                self.visual_model = visual[0]
-        if model.nv == 0:
-            raise RobotModelError(f"{source} has no movable joint: nothing to plan for")
-        if srdf is not None and not Path(srdf).is_file():
-            raise RobotFileNotFoundError(f"SRDF file not found: {srdf}")
-        self.srdf_path = None if srdf is None else Path(srdf).resolve()
-        self._bind(model, geometry, tip, srdf=None if srdf is None else str(srdf))
-        self.named_states = self._read_named_states()
+    def _build(self, parts: RobotParts, *, hulls_of: Robot | None = None, exact_mesh_links: Sequence[str] = ()
+               ) -> None:
+        """Set every attribute from what a loader read, with empty caches: the one path that builds a robot
+        (``__init__``, :meth:`from_pinocchio` and :attr:`convex_hulls` come here).
 
-    def _init_from_pinocchio(self, model_or_wrapper: Any, collision_model: pin.GeometryModel | None,
-                             visual_model: pin.GeometryModel | None, *, tip: str | None,
-                             srdf: str | os.PathLike | None, locked_joints: Mapping[str, float] | None) -> None:
-        parts = _pinocchio_parts(model_or_wrapper)
-        if parts is None:
-            raise InvalidInputError(
-                "from_pinocchio needs a pin.RobotWrapper, a pin.Model (with collision_model=...) or a tuple "
-                f"(model, collision_model[, visual_model]), got {type(model_or_wrapper).__name__}")
-        model, own_collision, own_visual = parts
-        collision_model = own_collision if collision_model is None else collision_model
-        visual_model = own_visual if visual_model is None else visual_model
-        if not isinstance(collision_model, pin.GeometryModel):
-            raise InvalidInputError(
-                "from_pinocchio needs the robot's collision geometry: pass collision_model= a pin.GeometryModel "
-                "(e.g. pin.buildGeomFromUrdf(model, urdf_path, pin.COLLISION)), "
-                f"got {type(collision_model).__name__}")
-        if visual_model is not None and not isinstance(visual_model, pin.GeometryModel):
-            raise InvalidInputError(
-                f"visual_model must be a pin.GeometryModel or None, got {type(visual_model).__name__}")
-        # private copies: the caller may go on changing theirs
-        model, collision_model = pin.Model(model), collision_model.copy()
-        visual_model = None if visual_model is None else visual_model.copy()
-        self.name = model.name or "robot"
-        self.urdf_text = None
-        self.source = f"<pinocchio model {self.name}>"
-        self.urdf_path = None
-        self.package_dirs = ()
-        self.visual_model = visual_model
-        self._pinocchio_models = (pin.Model(model), collision_model.copy(),
-                                  None if visual_model is None else visual_model.copy())
-        self._init_args = dict(tip=tip, srdf=None if srdf is None else str(srdf),
-                               locked_joints=None if locked_joints is None else dict(locked_joints))
-        self._setup(model, collision_model, tip, srdf, locked_joints)
-
-    def _bind(self, model: pin.Model, geometry: pin.GeometryModel, tip: str | None, *, srdf: str | None = None,
-              self_pairs: list[tuple[int, int]] | None = None) -> None:
-        """Set everything derived from the model and the collision geometry, with empty caches.
-
-        ``self_pairs`` (indices into ``geometry``) are taken as given; otherwise they are the
-        non-adjacent pairs minus the SRDF's disabled ones (without an SRDF: minus those touching
-        in the reference configuration, listed in ``dropped_self_pairs``).
+        The self-collision pairs are the non-adjacent pairs minus the SRDF's disabled ones (without an
+        SRDF: minus those touching in the reference configuration, listed in ``dropped_self_pairs``).
+        ``hulls_of``: the robot whose hull robot this is (``parts`` hold the hulls); its self-collision
+        pairs, dropped pairs and named states are kept, not computed again.
         """
-        self.model: pin.Model = model
-        self.collision_model: pin.GeometryModel = geometry
-        self._data = model.createData()
+        self._parts = parts  # what a hull robot is built from, its geometry replaced
+        self.name, self.source, self.urdf_text = parts.name, parts.source, parts.urdf_text
+        self.urdf_path, self.package_dirs = parts.urdf_path, parts.package_dirs
+        self.visual_model: pin.GeometryModel | None = parts.visual_model
+        self._pinocchio_models: tuple | None = parts.pinocchio_models
+        self._init_args: dict[str, Any] = parts.init_args
+        self.locked_joints: dict[str, float] = parts.locked_joints
+        self.srdf_path = parts.srdf_path
+        self.model: pin.Model = parts.model
+        self.collision_model: pin.GeometryModel = parts.collision_model
+        self._data = self.model.createData()
         self._read_joints(self.source)
-        self.tip, self.tip_frame_id = self._pick_tip(tip)
-        self.chain = KinematicChain(model, self.tip_frame_id, self.lower, self.upper, self.neutral_pin)
+        self.tip, self.tip_frame_id = self._pick_tip(parts.tip)
+        self.chain = KinematicChain(self.model, self.tip_frame_id, self.lower, self.upper, self.neutral_pin)
         self.base_position, self.reach = self.chain.base_position, self.chain.reach
-        if self_pairs is None:
-            self_pairs, self.dropped_self_pairs = self_collision_pairs(model, geometry, self.reference_pin, srdf)
+        if hulls_of is None:
+            srdf = None if self.srdf_path is None else str(self.srdf_path)
+            self_pairs, self.dropped_self_pairs = self_collision_pairs(self.model, self.collision_model,
+                                                                       self.reference_pin, srdf)
         else:
-            self.dropped_self_pairs = []
+            self_pairs, self.dropped_self_pairs = hulls_of.self_pair_indices, hulls_of.dropped_self_pairs
         self.self_pair_indices = list(self_pairs)
-        names = [g.name for g in geometry.geometryObjects]
+        names = [g.name for g in self.collision_model.geometryObjects]
         self.self_collision_pairs = [(names[a], names[b]) for a, b in self_pairs]
         self._worlds: OrderedDict[tuple[Scene, bool, float, float], CollisionWorld] = OrderedDict()
+        if hulls_of is None:
+            reference = np.clip(np.zeros(self.nq), self.lower, self.upper)
+            self.named_states = read_named_states(self.srdf_path, self.joint_names, reference)
+        else:
+            self.named_states = hulls_of.named_states
+            self.exact_mesh_links = list(exact_mesh_links)
+            self._exact_robot = hulls_of
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -236,13 +171,7 @@ class Robot:
             srdf: optional SRDF whose ``disable_collisions`` entries remove self-collision pairs.
             locked_joints: joints to fix, name -> value (rad or length unit), e.g. gripper fingers.
         """
-        path = Path(path)
-        if not path.is_file():
-            raise RobotFileNotFoundError(f"URDF file not found: {path}")
-        try:
-            text = path.read_bytes().decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise RobotModelError(f"URDF file {path} is not valid UTF-8 text (byte {exc.start})") from None
+        text, path = read_urdf_file(path)
         return cls(text, tip=tip, package_dirs=package_dirs, srdf=srdf,
                    locked_joints=locked_joints, source=str(path), urdf_path=path)
 
@@ -272,9 +201,14 @@ class Robot:
         The models are copied, so changing them afterwards does not change the robot. Such a robot
         pickles (for worker processes) through Pinocchio's own serialisation.
         """
-        robot = object.__new__(cls)
-        robot._init_from_pinocchio(model_or_wrapper, collision_model, visual_model, tip=tip, srdf=srdf,
-                                   locked_joints=locked_joints)
+        return cls._from_parts(parts_from_pinocchio(model_or_wrapper, collision_model, visual_model, tip=tip,
+                                                    srdf=srdf, locked_joints=locked_joints))
+
+    @classmethod
+    def _from_parts(cls, parts: RobotParts, **build: Any) -> Robot:
+        """A robot built by :meth:`_build` from parts already read (Pinocchio models, a hull robot's), not URDF text."""
+        robot = cls.__new__(cls)
+        robot._build(parts, **build)
         return robot
 
     @classmethod
@@ -426,18 +360,9 @@ class Robot:
             if not touching:
                 break
             keep_mesh |= touching
-        out = object.__new__(Robot)
-        out.name, out.urdf_text, out.source = self.name, self.urdf_text, self.source
-        out.urdf_path, out.package_dirs = self.urdf_path, self.package_dirs
-        out.visual_model, out._pinocchio_models = self.visual_model, self._pinocchio_models
-        out.srdf_path, out.locked_joints = self.srdf_path, self.locked_joints
-        out._init_args = {**self._init_args, "convex_hulls": True}
-        out._bind(self.model, hulls, self.tip, self_pairs=self.self_pair_indices)
-        out.named_states = self.named_states
-        out.dropped_self_pairs = self.dropped_self_pairs
-        out.exact_mesh_links = sorted(exact[i].name for i in keep_mesh)
-        out._exact_robot = self
-        return out
+        parts = dataclasses.replace(self._parts, collision_model=hulls, tip=self.tip,
+                                    init_args={**self._init_args, "convex_hulls": True})
+        return Robot._from_parts(parts, hulls_of=self, exact_mesh_links=sorted(exact[i].name for i in keep_mesh))
 
     def with_convex_hulls(self) -> Robot:
         """:attr:`convex_hulls` (kept for callers of the method form)."""
@@ -447,23 +372,6 @@ class Robot:
         if self.urdf_text is None:
             return (_rebuild_pinocchio_robot, (self._pinocchio_models, self._init_args))
         return (_rebuild_robot, (self.urdf_text, self._init_args))
-
-    @staticmethod
-    def _lock(model: pin.Model, geometries: list[pin.GeometryModel], locked: Mapping[str, float], source: str
-              ) -> tuple[pin.Model, list[pin.GeometryModel]]:
-        q_ref = pin.neutral(model)
-        ids = []
-        movable = [n for n in model.names[1:]]
-        for name, value in locked.items():
-            if not model.existJointName(name):
-                raise UnknownChoiceError(f"joint to lock in {source}", name, movable)
-            jid = model.getJointId(name)
-            if model.joints[jid].nq != 1:
-                raise RobotModelError(f"can only lock 1-coordinate joints; {name!r} has {model.joints[jid].nq}")
-            q_ref[model.joints[jid].idx_q] = float(value)
-            ids.append(jid)
-        reduced, reduced_geometries = pin.buildReducedModel(model, list(geometries), ids, q_ref)
-        return reduced, list(reduced_geometries)
 
     def _read_joints(self, source: str) -> None:
         model = self.model
@@ -505,36 +413,6 @@ class Robot:
         self.neutral_pin = pin.neutral(model)
         # "neutral" for dropping self-collision pairs in contact: zeros clipped into the limits
         self.reference_pin = self.to_pinocchio(np.clip(np.zeros((1, self.nq)), self.lower, self.upper))[0]
-
-    def _read_named_states(self) -> dict[str, np.ndarray]:
-        """The SRDF's ``group_state``s as configurations (see :attr:`named_states`)."""
-        if self.srdf_path is None:
-            return {}
-        try:
-            root = ET.parse(self.srdf_path).getroot()
-        except ET.ParseError as exc:
-            raise RobotModelError(f"malformed SRDF XML in {self.srdf_path}: {exc}") from None
-        index = {name: i for i, name in enumerate(self.joint_names)}
-        reference = np.clip(np.zeros(self.nq), self.lower, self.upper)
-        states: dict[str, np.ndarray] = {}
-        for element in root.iter("group_state"):
-            name = element.get("name")
-            q, set_any = reference.copy(), False
-            for joint in element.iter("joint"):
-                i = index.get(joint.get("name", ""))
-                if i is None:
-                    continue  # a locked joint (the fingers) or one of another chain
-                try:
-                    q[i] = float(joint.get("value", "").split()[0])
-                except (ValueError, IndexError):
-                    raise RobotModelError(f"{self.srdf_path}: group_state {name!r} gives joint "
-                                          f"{joint.get('name')!r} the value {joint.get('value')!r}, not a number"
-                                          ) from None
-                set_any = True
-            if name and set_any:
-                q.flags.writeable = False
-                states[name] = q
-        return states
 
     def _pick_tip(self, tip: str | None) -> tuple[str, int]:
         model = self.model
@@ -683,51 +561,6 @@ class Robot:
         return self.collision_world(obstacles).colliding_pairs(q)
 
 
-# A gripper's fingers: each branch of joints off the hand is at most this many joints long.
-MAX_FINGER_JOINTS = 2
-
-
-def gripper_fingers(model: pin.Model) -> tuple[dict[str, float], str] | None:
-    """(joints to lock, tip frame) when ``model``'s chain ends in a gripper: the joints branch, below
-    one joint (the hand's) of a chain of at least two, into two or more short branches (at most
-    :data:`MAX_FINGER_JOINTS` joints each, one coordinate each): the fingers, locked at 0 clipped to their
-    limits, and the tip on the hand's last body frame (the Panda: its two finger joints, and
-    ``panda_hand_tcp``); else None."""
-    children: dict[int, list[int]] = {j: [] for j in range(model.njoints)}
-    for j in range(1, model.njoints):
-        children[model.parents[j]].append(j)
-    chains = [chain_to(model, j) for j in range(1, model.njoints) if not children[j]]
-    if len(chains) < 2:
-        return None
-    common = 0
-    while all(len(c) > common and c[common] == chains[0][common] for c in chains):
-        common += 1
-    if common < 2 or any(len(c) - common > MAX_FINGER_JOINTS for c in chains):
-        return None
-    hand = chains[0][common - 1]
-    fingers = sorted({j for c in chains for j in c[common:]})
-    if any(model.joints[j].nq != 1 for j in fingers):
-        return None
-    locked = {}
-    for j in fingers:
-        k = model.joints[j].idx_q
-        locked[model.names[j]] = float(np.clip(0.0, model.lowerPositionLimit[k], model.upperPositionLimit[k]))
-    frames = [i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY and f.parentJoint == hand]
-    return (locked, model.frames[max(frames)].name) if frames else None
-
-
-def _pinocchio_parts(value: Any) -> tuple[pin.Model, Any, Any] | None:
-    """(model, collision_model or None, visual_model or None) of a RobotWrapper, a pin.Model or a
-    (model, collision[, visual]) tuple; None for anything else."""
-    if isinstance(value, pin.Model):
-        return value, None, None
-    if isinstance(value, tuple) and 1 <= len(value) <= 3 and isinstance(value[0], pin.Model):
-        return (*value, None, None)[:3]
-    if isinstance(getattr(value, "model", None), pin.Model):  # pin.RobotWrapper (or one like it)
-        return value.model, getattr(value, "collision_model", None), getattr(value, "visual_model", None)
-    return None
-
-
 def _rebuild_pinocchio_robot(models: tuple, init_args: dict[str, Any]) -> Robot:
     args = dict(init_args)
     hulls = args.pop("convex_hulls", False)
@@ -748,7 +581,7 @@ def as_robot(value: Any, what: str = "robot") -> Robot:
     """``value`` when it is a :class:`Robot`, else :class:`~armswarm.InvalidInputError` saying how to make one."""
     if isinstance(value, Robot):
         return value
-    if _pinocchio_parts(value) is not None:  # converted once by the caller, so its collision caches last
+    if pinocchio_parts(value) is not None:  # converted once by the caller, so its collision caches last
         raise InvalidInputError(
             f"{what} must be an armswarm.Robot, got a Pinocchio {type(value).__name__}: convert it once with "
             "robot = aw.Robot.from_pinocchio(model_or_wrapper, tip=..., locked_joints=...) and pass that")
