@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import functools
 import os
+from collections.abc import Iterable
 from typing import Any, Protocol
 
 import coal
@@ -100,23 +101,55 @@ def default_threads() -> int:
 
 
 class ArmModel(Protocol):
-    """What a collision world needs of its robot (:class:`armswarm.Robot` provides it)."""
+    """What a collision world (and its fast twin, :mod:`armswarm.fast.world`) reads of its robot, no more
+    (:class:`armswarm.Robot` provides it). A hull robot (``Robot.convex_hulls``) also holds the robot it
+    was made from as ``_exact_robot``, which :attr:`CollisionWorld.fast` looks for in its ``__dict__``."""
 
-    workspace_radius: float
     model: pin.Model
     collision_model: pin.GeometryModel
     self_pair_indices: list[tuple[int, int]]
     lower: np.ndarray
     upper: np.ndarray
 
-    def fk_pose(self, Q: Any) -> np.ndarray: ...
+    @property
+    def workspace_radius(self) -> float: ...
+
+    @property
+    def has_meshes(self) -> bool: ...
+
+    @property
+    def convex_hulls(self) -> ArmModel: ...
+
+    @property
+    def self_check_model(self) -> tuple: ...
+
+    @property
+    def placement_model(self) -> tuple: ...
+
+    @property
+    def uniform_samples(self) -> tuple[np.ndarray, np.ndarray]: ...
+
+    @property
+    def fast_arm(self) -> Any: ...
 
     def as_batch(self, Q: Any, what: str = "Q") -> tuple[np.ndarray, bool]: ...
 
     def to_pinocchio(self, Q: np.ndarray) -> np.ndarray: ...
 
     def collision_world(self, obstacles: Any = None, *, self_collision: bool = True,
-                        margin: float = 0.0) -> CollisionWorld: ...
+                        margin: float = 0.0, padding: float = 0.0) -> CollisionWorld: ...
+
+
+def describe_pairs(pairs: Iterable[tuple[str, str]], limit: int | None = None, *, ellipsis: bool = True) -> str:
+    """Colliding pairs as collision messages name them: ``"link4 with box0, link5 with link2"`` ("" for none).
+
+    With ``limit``, only the first ``limit`` pairs, followed by ``", ..."`` when some were left out (unless
+    ``ellipsis`` is False).
+    """
+    pairs = list(pairs)
+    shown = pairs if limit is None else pairs[:limit]
+    text = ", ".join(f"{a} with {b}" for a, b in shown)
+    return text + (", ..." if ellipsis and len(shown) < len(pairs) else "")
 
 
 class CollisionWorld:
