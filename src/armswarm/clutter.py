@@ -111,10 +111,6 @@ def clutter_scene(family: str, seed: int | None = None, *, reach: float | None =
                  region=Region(_tidy(scale * np.array(region[0])), _tidy(scale * np.array(region[1]))))
 
 
-def canonical_scene(family: str) -> Scene:
-    return clutter_scene(family)
-
-
 def _spec(family: str) -> dict[str, tuple[float, float, float]]:
     if family not in PARAMETERS:
         raise UnknownChoiceError("clutter family", family, FAMILIES)
