@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .choices import PLANNERS
+from .collision import describe_pairs
 from .errors import OptionIgnoredWarning
 from .goal import JointGoal, default_tol  # noqa: F401 - default_tol is part of this module's API
 from .optim import SolverOptions
@@ -155,7 +156,7 @@ def _plan_to_configuration(robot: Any, goal: JointGoal, obstacles: ObstacleLike,
             warnings.warn(why, OptionIgnoredWarning, stacklevel=3)
     check_start_free(problem)
     if problem.exact.collides_exactly(q_goal):  # the exact geometry decides; the hulls may only be too large
-        pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(q_goal))
+        pairs = describe_pairs(problem.exact.colliding_pairs(q_goal))
         padding = f" (closer than padding={problem.settings.padding:g})" if problem.settings.padding > 0 else ""
         return report_infeasible(problem, f"the joint goal collides{padding}: {pairs}", seed, started)
     # a continuous joint has no end: its goal value a whole turn nearer the start is the same placement, and

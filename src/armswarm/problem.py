@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import checks
-from .collision import CollisionWorld
+from .collision import CollisionWorld, describe_pairs
 from .errors import InvalidInputError, UnknownChoiceError
 from .goal import Goal
 from .robot import Robot, as_robot
@@ -209,7 +209,7 @@ def start_collision_message(problem: Problem) -> str:
     """Why the start collides: the colliding pairs, its clearance, the joints at their limits, and
     which starts to try instead (the robot's collision-free named states)."""
     robot, world, q = problem.robot, problem.exact, problem.start
-    pairs = ", ".join(f"{a} with {b}" for a, b in world.colliding_pairs(q)) or "no pair named"
+    pairs = describe_pairs(world.colliding_pairs(q)) or "no pair named"
     clearance = float(world.clearance(q))
     text = f"start configuration is in collision: {pairs} (clearance {clearance:.3g}, negative = penetration)"
     limits = joints_at_limits(robot, q)
@@ -231,7 +231,7 @@ def check_start_free(problem: Problem) -> None:
     if problem.exact.collides_exactly(problem.start):
         padding = problem.settings.padding
         if padding > 0 and not problem.exact.with_padding(0.0).in_collision(problem.start):
-            pairs = ", ".join(f"{a} with {b}" for a, b in problem.exact.colliding_pairs(problem.start))
+            pairs = describe_pairs(problem.exact.colliding_pairs(problem.start))
             raise InvalidInputError(f"start configuration is closer than padding={padding:g} to an obstacle: {pairs}; "
                                     "choose a start that keeps the padding, or a smaller padding")
         raise InvalidInputError(start_collision_message(problem))
@@ -250,7 +250,7 @@ def exact_where_hulls_block(problem: Problem, configurations: dict[str, np.ndarr
     if not blocked:
         return problem
     pairs = problem.search.colliding_pairs(configurations[blocked[0]])
-    named = f" ({', '.join(f'{a} with {b}' for a, b in pairs[:2])})" if pairs else ""
+    named = f" ({describe_pairs(pairs, 2, ellipsis=False)})" if pairs else ""
     verb = "collides" if len(blocked) == 1 else "collide"
     note = (f"searched on the exact geometry: the {' and the '.join(blocked)} {verb} with the convex hulls{named} "
             "but not with the meshes")

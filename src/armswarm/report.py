@@ -17,7 +17,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from .collision import CollisionWorld
+from .collision import CollisionWorld, describe_pairs
 from .path import PathResult, Trajectory
 from .problem import Problem, joints_at_limits
 from .refine import goal_errors
@@ -246,7 +246,7 @@ def _collides_note(problem: Problem, q: np.ndarray, verdict: Verdict) -> str:
     if not verdict.collides:
         return "; it is collision-free"
     pairs = problem.exact.colliding_pairs(q) or problem.search.colliding_pairs(q)
-    named = ", ".join(f"{a} with {b}" for a, b in pairs[:3]) + (", ..." if len(pairs) > 3 else "")
+    named = describe_pairs(pairs, 3)
     return (f"; it is in collision ({named or 'closer than the padding'}), so it is no configuration to move to")
 
 
