@@ -150,3 +150,14 @@ def test_a_plan_is_frozen_and_its_flat_names_read_its_parts(planar5):
                                                      "swarm_error", "swarm_success", "found_by", "local_solves",
                                                      "polished", "iterations", "evaluations", "swarm_time_s",
                                                      "time_s", "method", "seed", "duration_s", "message"}
+
+
+def test_rows_that_keep_a_subset_of_a_plan_name_real_columns(planar5):
+    from armswarm.result import row_columns
+
+    assert row_columns("success", "time_s") == ("success", "time_s")
+    for bad in ("succes", "q", "path"):  # a typo, the vector (it expands to q0..), a JSON-only key
+        with pytest.raises(ValueError, match=bad):
+            row_columns("success", bad)
+    p = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=0, path=False)
+    assert p.pick(("status", "error")) == {"status": p.status, "error": p.error}

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -213,6 +213,11 @@ class Plan:
                     out[spec.name] = value
         return out
 
+    def pick(self, columns: Sequence[str]) -> dict[str, Any]:
+        """The named columns of :meth:`row` (names from :func:`row_columns`), for rows that keep a subset."""
+        row = self.row()
+        return {name: row[name] for name in columns}
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (:data:`FIELDS` with ``json=True``: lists, plain numbers, None for what is
         not finite or not there). ``q``, ``start`` and ``path`` rows are in the order of ``joint_names``;
@@ -334,3 +339,14 @@ FIELDS: tuple[Field, ...] = (
     Field("scene", lambda p: None if p.scene is None else p.scene.name, row=False),
     Field("message", lambda p: p.message),
 )
+
+
+def row_columns(*names: str) -> tuple[str, ...]:
+    """``names``, checked to be scalar columns of :meth:`Plan.row` (``q`` expands, so it is none): the
+    sweep's and the benchmarks' rows name the plan's columns they keep with this, so that a renamed
+    column fails where the row is defined, not in a CSV."""
+    scalars = {spec.name for spec in FIELDS if spec.row and spec.name != "q"}
+    unknown = [name for name in names if name not in scalars]
+    if unknown:
+        raise ValueError(f"not a column of Plan.row(): {', '.join(unknown)}")
+    return names

@@ -36,6 +36,7 @@ from ..planner import plan
 from ..problem import build_problem
 from ..progress import progress_bar
 from ..refine import polish
+from ..result import row_columns
 from ..robot import Robot
 from ..scenarios import PAPER_GOAL, paper_scene
 from ..scene import Scene
@@ -72,9 +73,9 @@ VARIANTS: dict[str, tuple[str, dict]] = {"de-best": ("de", {"params": {"base": "
 COLUMNS = (*METHODS, *VARIANTS, PEER)
 # The speed table's column of plan() with every default (method pso-c, local solves first).
 LOCAL_FIRST = "defaults"
-# RunRow's fields taken from Plan.row(), in RunRow's order.
-_RUN_FIELDS = ("success", "swarm_success", "status", "swarm_error", "error", "swarm_time_s", "time_s", "iterations",
-               "evaluations")
+# RunRow's fields taken from Plan.row().
+_RUN_FIELDS = row_columns("success", "swarm_success", "status", "swarm_error", "error", "swarm_time_s", "time_s",
+                          "iterations", "evaluations")
 
 
 @dataclass
@@ -144,8 +145,7 @@ def run_one(scene: int, method: str, run: int, seed: int, mode: str = "paper") -
         # The paper's problem is the goal configuration: time it without the start -> goal path.
         p = plan(robot, PAPER_GOAL, _scene(scene), method=name, seed=s, path=False, strategy="swarm",
                  swarm_tol="tol" if mode == "paper" else "auto", time_budget_s=None, **options)
-    row = p.row()
-    return RunRow(scene, method, run, s, *(row[k] for k in _RUN_FIELDS), [float(h) for h in p.history], mode)
+    return RunRow(scene, method, run, s, **p.pick(_RUN_FIELDS), history=[float(h) for h in p.history], mode=mode)
 
 
 def _run_scipy(robot, scene: int, run: int, seed: int, handover: bool = False, mode: str = "paper") -> RunRow:
