@@ -52,16 +52,18 @@ from collections import OrderedDict, deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from typing import Any, Generic, TypeVar
 
 import numpy as np
 
 from . import checks
+from .dask_probe import scheduler_refusal
 from .errors import ArmswarmError, InvalidInputError
 from .progress import check_progress, progress_bar
 
-__all__ = ["BACKENDS", "Executor", "ExecutorError", "SchedulerUnreachableError", "Shared", "default_workers",
-           "task_seed"]
+__all__ = ["BACKENDS", "Executor", "ExecutorError", "SchedulerUnreachableError", "Shared", "borrowed",
+           "default_workers", "task_seed"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -275,84 +277,10 @@ def _process_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("spawn")  # pragma: no cover - Windows
 
 
-def _probe_scheduler(address: str, timeout_s: float) -> None:
-    """Ask the Dask scheduler at ``address`` who it is, within ``timeout_s`` in all.
-
-    ``distributed.Client`` waits forever on a server that accepts the connection and never
-    answers (its timeout covers the TCP connect only), and an address it cannot parse leaves a
-    half-built client that prints a traceback when collected; this probe, on its own event loop
-    in a thread of its own, fails cleanly first.
-
-    Raises:
-        SchedulerUnreachableError: no valid address, no connection, or no answer in time.
-    """
-    import asyncio
-    from concurrent.futures import ThreadPoolExecutor
-    from concurrent.futures import TimeoutError as FutureTimeout
-
-    from distributed.comm import connect
-
-    async def identity() -> Any:
-        # connect()'s own timeout is shorter, so a connection made and never answered (no handshake)
-        # is what reaches the outer bound below
-        comm = await connect(address, timeout=0.6 * timeout_s)
-        try:
-            await comm.write({"op": "identity", "reply": True})
-            return await comm.read()
-        finally:
-            comm.abort()
-
-    async def bounded() -> Any:
-        return await asyncio.wait_for(identity(), timeout_s)
-
-    def unreachable(why: str) -> SchedulerUnreachableError:
-        return SchedulerUnreachableError(
-            f"cannot reach the Dask scheduler at {address!r} within {timeout_s:g} s ({why}); start one with "
-            "`dask scheduler` and `dask worker <address>`, or use scheduler 'local'")
-
-    refusal = _tcp_refusal(address, 0.5 * timeout_s)
-    if refusal is not None:
-        raise unreachable(refusal)
-    pool = ThreadPoolExecutor(1, thread_name_prefix="armswarm-dask-probe")
-    try:
-        reply = pool.submit(asyncio.run, bounded()).result(timeout_s + 5)
-    except (asyncio.TimeoutError, FutureTimeout):
-        raise unreachable("it accepted the connection but did not answer") from None
-    except (OSError, ValueError, TypeError) as exc:
-        raise unreachable(str(exc) or type(exc).__name__) from None
-    except Exception as exc:  # e.g. an HTTP server (the dashboard's port): its reply read as a frame length
-        raise unreachable(f"what answered does not speak Dask's protocol: {type(exc).__name__}; is it the "
-                          "scheduler's port (8786 by default), not the dashboard's?") from None
-    finally:
-        pool.shutdown(wait=False)
-    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
-        raise unreachable(f"what answered is not a Dask scheduler: {reprlib.repr(reply)}")
-
-
-def _tcp_refusal(address: str, timeout_s: float) -> str | None:
-    """Why a plain TCP connection to a ``tcp://`` ``address`` fails, or None when it is made (or the address
-    is not plain TCP): tried before Dask's handshake because ``distributed.comm.connect`` retries a refused
-    connection until its timeout and then reports only the timeout."""
-    import socket
-
-    from distributed.comm.addressing import parse_address, parse_host_port
-
-    try:
-        scheme, location = parse_address(address)
-        if scheme != "tcp":
-            return None
-        host, port = parse_host_port(location)
-    except (ValueError, TypeError):
-        return None  # the handshake names the bad address
-    try:
-        socket.create_connection((host, port), timeout=timeout_s).close()
-    except ConnectionRefusedError:
-        return "the connection was refused: nothing listens at that address and port"
-    except TimeoutError:
-        return "the connection attempt got no answer: a wrong host, or a firewall in between"
-    except OSError as exc:
-        return str(exc) or type(exc).__name__
-    return None
+def _unreachable(address: str, timeout_s: float, why: str) -> SchedulerUnreachableError:
+    return SchedulerUnreachableError(
+        f"cannot reach the Dask scheduler at {address!r} within {timeout_s:g} s ({why}); start one with "
+        "`dask scheduler` and `dask worker <address>`, or use scheduler 'local'")
 
 
 def _check_workers(workers: Any) -> int | None:
@@ -502,13 +430,13 @@ class Executor:
             self._client = Client(self._cluster, set_as_default=False)
             return
         address = self.scheduler.strip()
-        _probe_scheduler(address, self.connect_timeout_s)
+        why = scheduler_refusal(address, self.connect_timeout_s)
+        if why is not None:
+            raise _unreachable(address, self.connect_timeout_s, why)
         try:
             self._client = Client(address, timeout=self.connect_timeout_s, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise SchedulerUnreachableError(
-                f"cannot reach the Dask scheduler at {address!r} within {self.connect_timeout_s:g} s ({exc}); "
-                "start one with `dask scheduler` and `dask worker <address>`, or use scheduler 'local'") from exc
+            raise _unreachable(address, self.connect_timeout_s, str(exc)) from exc
         try:
             self._client.wait_for_workers(1, timeout=self.connect_timeout_s)
         except (OSError, TimeoutError) as exc:
@@ -637,3 +565,14 @@ class Executor:
         finally:
             if live:
                 client.cancel(list(live.values()))
+
+
+@contextmanager
+def borrowed(executor: Executor | None) -> Iterator[Executor]:
+    """``executor`` for a ``with`` block, left open; None: a new in-process ``Executor(workers=1)``, closed
+    when the block ends. What a function taking ``executor=None`` runs its tasks on."""
+    if executor is not None:
+        yield executor
+        return
+    with Executor(workers=1) as own:
+        yield own
