@@ -39,7 +39,7 @@ import numpy as np
 
 from . import checks
 from .errors import InvalidInputError, OptionIgnoredWarning, UnknownChoiceError
-from .executor import Executor, Shared, task_seed
+from .executor import Executor, Shared, borrowed, task_seed
 from .optim.params import PARAM_TYPES, check_method, resolve_params
 from .planner import plan
 from .robot import Robot, as_robot
@@ -382,19 +382,14 @@ def run_sweep(
     problem = Shared(SweepProblem(robot, as_scene(scene), goal_xyz, settings))
     tasks = [SweepTask(problem, index, tuple(point.items()), run, task_seed(seed, run))
              for index, point in points for run in range(runs)]
-    own = executor is None
-    ex = Executor(workers=1) if own else executor
-    start = time.perf_counter()
-    try:
+    with borrowed(executor) as ex:
+        start = time.perf_counter()
         found: dict[tuple[int, int], SweepRow] = {}
         for task, row in ex.map_unordered(run_sweep_task, tasks, desc=f"sweep {method}", unit="run"):
             key = (task.point, task.run)
             if key in found:  # each task is yielded once; never keep a second copy
                 continue
             found[key] = row
-    finally:
-        if own:
-            ex.close()
     rows = [found[(t.point, t.run)] for t in tasks]
     return SweepResult(method, checked, runs, seed, rows, skipped, ex.describe(), time.perf_counter() - start)
 
