@@ -1,6 +1,5 @@
 """armswarm: collision-free goal reaching and trajectory planning for redundant arms with DE and PSO."""
 
-from .batch import ManySolutions, solve_many
 from .errors import (
     ArmswarmError,
     ArmswarmWarning,
@@ -12,6 +11,7 @@ from .errors import (
 )
 from .goal import JointGoal
 from .library import bundled_robots, load_robot, robot_catalogue, robot_names, robot_path
+from .many import ManySolutions, solve_many
 from .optim import OptimizeResult, minimize
 from .planner import plan
 from .problem import Problem, build_problem
