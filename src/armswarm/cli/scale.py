@@ -13,6 +13,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TextIO
 
 from .. import checks
 from ..errors import InvalidInputError, OutputError, OutputExistsError
@@ -49,25 +50,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     settings = settings_from_args(args, path=False)
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
-    out = checks.writable_file(args.out, "the sweep CSV")  # before the work, not after it
-    # the default plot lies beside a CSV file only (never /dev/null.png or -.png)
-    beside = out.with_suffix(".png") if checks.stream_kind(out) is None else None
-    png = None if args.no_plot else Path(args.plot) if args.plot else beside
-    if png is not None:
-        checks.writable_file(png, "the plot")
-    on_stdout = [name for name, path in (("--out", out), ("--plot", png))
-                 if path is not None and checks.stream_kind(path) == "stdout"]
-    if len(on_stdout) > 1:
-        raise InvalidInputError(f"--out {args.out} and --plot {args.plot} are both the standard output; give one "
-                                "of them a file name")
-    report = sys.stderr if on_stdout else sys.stdout  # the standard output holds the CSV (or PNG) alone
-    if png is not None:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            print("armswarm: note: no plot, matplotlib is not installed (pip install 'armswarm[plot]')",
-                  file=sys.stderr)
-            png = None
+    out, png, report = _sweep_outputs(args)  # before the work, not after it
     with executor_from_args(args) as ex:
         result = run_sweep(robot, scene, args.method, grid, runs=args.runs, seed=args.seed, goal=args.goal,
                            settings=settings, skip_invalid=args.skip_invalid, executor=ex)
@@ -96,6 +79,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     print("\nwritten: " + ", ".join("the standard output" if str(p) == checks.STDOUT else str(p) for p in written),
           file=report)
     return EXIT_OK
+
+
+def _sweep_outputs(args: argparse.Namespace) -> tuple[Path, Path | None, TextIO]:
+    """The sweep's CSV and plot (None: no plot), both checked writable, and where the report goes."""
+    out = checks.writable_file(args.out, "the sweep CSV")
+    # the default plot lies beside a CSV file only (never /dev/null.png or -.png)
+    beside = out.with_suffix(".png") if checks.stream_kind(out) is None else None
+    png = None if args.no_plot else Path(args.plot) if args.plot else beside
+    if png is not None:
+        checks.writable_file(png, "the plot")
+    on_stdout = [name for name, path in (("--out", out), ("--plot", png))
+                 if path is not None and checks.stream_kind(path) == "stdout"]
+    if len(on_stdout) > 1:
+        raise InvalidInputError(f"--out {args.out} and --plot {args.plot} are both the standard output; give one "
+                                "of them a file name")
+    report = sys.stderr if on_stdout else sys.stdout  # the standard output holds the CSV (or PNG) alone
+    if png is not None:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            print("armswarm: note: no plot, matplotlib is not installed (pip install 'armswarm[plot]')",
+                  file=sys.stderr)
+            png = None
+    return out, png, report
 
 
 def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
