@@ -13,7 +13,6 @@ from typing import Any, TextIO
 
 #: Seconds between two progress lines when stderr is not a terminal.
 LINE_INTERVAL_S = 10.0
-PROGRESS_MODES = (True, False, "lines")
 
 
 def _duration(seconds: float) -> str:
