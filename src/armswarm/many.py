@@ -222,10 +222,10 @@ def solve_many(robot: Robot, goals: Any, scene: ObstacleLike = (), *, seed: int 
         goals: an (N, 3) or (N, 2) array of positions, an (N, 4, 4) array of poses, or a sequence of
             anything :func:`armswarm.plan` takes as a goal (positions, 4x4 matrices, ``pin.SE3``) or
             :class:`BatchGoal`s. Goal ``i`` gets the id ``str(i)`` and the seed ``task_seed(seed, str(i))``,
-            so its answer is the row :func:`run_batch` writes for a goals CSV without an ``id`` column.
+            so its answer is the row :func:`armswarm.batch.run_batch` writes for a goals CSV without an ``id`` column.
         seed: the run's seed (>= 0); the same seed gives the same arrays on every executor.
         executor: where to run (:class:`~armswarm.executor.Executor`; default: this process).
-        settings, **options: as for :func:`run_batch` (no path by default; ``plan()``'s time budget).
+        settings, **options: as for :func:`armswarm.batch.run_batch` (no path by default; ``plan()``'s time budget).
         start: the start configuration of every goal, as for :func:`armswarm.plan`.
 
     ``rotation_error`` is NaN for position goals, as :attr:`Plan.rotation_error <armswarm.Plan.rotation_error>`.

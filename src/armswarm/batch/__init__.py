@@ -62,7 +62,8 @@ import types
 from typing import Any
 
 # The names marked F401 are importable from here too, as when the batch was one module (tests replace
-# solve_goal and _write_all here).
+# solve_goal and _write_all here, and call matrix_quaternion).
+from ..goal import matrix_quaternion  # noqa: F401
 from ..many import (
     CLEARANCE_RESOLUTION_PER_REACH,  # noqa: F401
     BatchGoal,

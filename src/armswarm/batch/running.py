@@ -80,7 +80,7 @@ def run_batch(
 
     Args:
         robot, scene: the arm and its obstacles.
-        goals: from :func:`read_goals`, or ``BatchGoal(id, (x, y, z))`` built by hand; unique ids.
+        goals: from :func:`~armswarm.batch.read_goals`, or ``BatchGoal(id, (x, y, z))`` built by hand; unique ids.
         out: the solutions CSV; ``"-"`` (or ``/dev/stdout``) streams it to the standard output, and a device
             or named pipe (``/dev/null``) is written as it is: no record beside it, no lock, no ``resume``.
         seed: the batch seed (>= 0); goal ``id`` is solved with ``task_seed(seed, id)``.
