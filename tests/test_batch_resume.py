@@ -161,7 +161,7 @@ def test_a_full_disk_stops_cleanly_and_resume_finishes(tmp_path, monkeypatch, ca
     goals = tmp_path / "g.csv"
     goals.write_text("id,x,y\na,22,22\nb,20,10\nc,30,0\nd,0,30\n")
     out = tmp_path / "o.csv"
-    real_write = batch._write_all
+    real_write = batch.output._write_all
     calls = []
 
     def write_until_full(fd, data):
@@ -171,12 +171,12 @@ def test_a_full_disk_stops_cleanly_and_resume_finishes(tmp_path, monkeypatch, ca
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         real_write(fd, data)
 
-    monkeypatch.setattr(batch, "_write_all", write_until_full)
+    monkeypatch.setattr(batch.output, "_write_all", write_until_full)
     assert run(goals, out) == 2
     err = capsys.readouterr().err
     assert "No space left on device" in err and "--resume" in err and "Traceback" not in err
     assert out.read_bytes().count(b"\n") == 2 and not out.read_bytes().endswith(b"\n")  # header, a row, a cut row
-    monkeypatch.setattr(batch, "_write_all", real_write)
+    monkeypatch.setattr(batch.output, "_write_all", real_write)
     assert run(goals, out, "--resume") in (0, 1)
     assert sorted(i for i, _, _ in ids_and_positions(out)) == ["a", "b", "c", "d"]
 
@@ -185,7 +185,7 @@ def test_output_paths_that_cannot_be_written_are_refused_before_the_work(tmp_pat
     goals = tmp_path / "g.csv"
     goals.write_text("x,y\n22,22\n")
     calls = []
-    monkeypatch.setattr(batch, "solve_goal", lambda task: calls.append(task))
+    monkeypatch.setattr(batch.running, "solve_goal", lambda task: calls.append(task))
     assert run(goals, tmp_path) == 2
     assert "is a directory" in capsys.readouterr().err
     (tmp_path / "file").write_text("")

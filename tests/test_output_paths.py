@@ -21,7 +21,7 @@ def no_work(monkeypatch):
     calls = []
     monkeypatch.setattr(armswarm.cli.plan, "plan", lambda *a, **k: calls.append("plan"))
     monkeypatch.setattr(armswarm.sweep, "run_sweep", lambda *a, **k: calls.append("sweep"))
-    monkeypatch.setattr(armswarm.batch, "solve_goal", lambda *a, **k: calls.append("batch"))
+    monkeypatch.setattr(armswarm.batch.running, "solve_goal", lambda *a, **k: calls.append("batch"))
     return calls
 
 

@@ -98,7 +98,7 @@ def test_a_full_device_is_exit_2_in_one_line_before_the_work(goals, capsys, monk
     from armswarm import batch
 
     calls = []
-    monkeypatch.setattr(batch, "solve_goal", lambda task: calls.append(task))
+    monkeypatch.setattr(batch.running, "solve_goal", lambda task: calls.append(task))
     assert main(["batch", "--goals", str(goals), "--out", "/dev/full", *FAST]) == 2
     err = capsys.readouterr().err
     assert "/dev/full" in err and "No space left on device" in err and len(err.strip().splitlines()) == 1

@@ -57,12 +57,7 @@ header and the rows in order and nothing beside them (no run record, no lock); `
 
 from __future__ import annotations
 
-import sys
-import types
-from typing import Any
-
-# The names marked F401 are importable from here too, as when the batch was one module (tests replace
-# solve_goal and _write_all here, and call matrix_quaternion).
+# The names marked F401 are importable from here too, as when the batch was one module.
 from ..goal import matrix_quaternion  # noqa: F401
 from ..many import (
     CLEARANCE_RESOLUTION_PER_REACH,  # noqa: F401
@@ -76,7 +71,7 @@ from ..many import (
     solve_goal,  # noqa: F401
     solve_many,
 )
-from . import columns, goals, output, record, resume, running
+from . import columns, goals, output, record, resume, running  # noqa: F401
 from .columns import joint_columns, solution_columns  # noqa: F401
 from .goals import GoalsFileNotFoundError, read_goals
 from .output import _write_all, check_distinct_paths  # noqa: F401
@@ -87,20 +82,3 @@ from .running import BatchResult, run_batch
 __all__ = ["BatchGoal", "BatchResult", "GoalsFileNotFoundError", "ManySolutions", "RECORD_FORMAT", "Solution",
            "batch_settings", "check_distinct_paths", "completed_goals", "read_goals", "record_differences",
            "record_path", "run_batch", "run_record", "solution_columns", "solve_many"]
-
-_MODULES = (columns, goals, output, record, resume, running)
-
-
-class _Package(types.ModuleType):
-    """``armswarm.batch`` was one module, where replacing a name (``monkeypatch.setattr(armswarm.batch,
-    "solve_goal", ...)``) replaced it for the whole batch. The package keeps that: setting one of its
-    names sets it in each of its modules that holds it too."""
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        for module in _MODULES:
-            if name in vars(module):
-                setattr(module, name, value)
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
