@@ -42,6 +42,7 @@ from .errors import InvalidInputError, OptionIgnoredWarning, UnknownChoiceError
 from .executor import Executor, Shared, borrowed, task_seed
 from .optim.params import PARAM_TYPES, check_method, resolve_params
 from .planner import plan
+from .result import row_columns
 from .robot import Robot, as_robot
 from .scenarios import PAPER_GOAL
 from .scene import ObstacleLike, Scene, as_scene
@@ -53,8 +54,9 @@ __all__ = ["TIMING_FIELDS", "PointSummary", "SkippedPoint", "SweepResult", "Swee
 
 #: Row fields that are wall times and so differ from one execution to the next.
 TIMING_FIELDS = ("swarm_time_s", "time_s")
-_RESULT_FIELDS = ("success", "swarm_success", "status", "swarm_error", "error", "iterations", "evaluations",
-                  *TIMING_FIELDS)
+# The columns of Plan.row() a sweep keeps, in its CSV's order.
+_RESULT_FIELDS = row_columns("success", "swarm_success", "status", "swarm_error", "error", "iterations", "evaluations",
+                             *TIMING_FIELDS)
 # A range NAME=START:STOP:STEP may not expand to more values than this (a typo guard).
 _MAX_RANGE_VALUES = 1000
 
@@ -206,8 +208,8 @@ def run_sweep_task(task: SweepTask) -> SweepRow:
     params = dict(task.params)
     with warnings.catch_warnings():  # run_sweep warned once already, not once per run
         warnings.simplefilter("ignore", OptionIgnoredWarning)
-        row = plan(p.robot, p.goal, p.scene, seed=task.seed, settings=p.settings, params=params).row()
-    return SweepRow(p.settings.method, task.point, params, task.run, task.seed, *(row[k] for k in _RESULT_FIELDS))
+        result = plan(p.robot, p.goal, p.scene, seed=task.seed, settings=p.settings, params=params)
+    return SweepRow(p.settings.method, task.point, params, task.run, task.seed, **result.pick(_RESULT_FIELDS))
 
 
 # --------------------------------------------------------------------------- results
