@@ -8,6 +8,7 @@ import pathlib
 import numpy as np
 import pinocchio as pin
 import pytest
+from import_graph import import_target
 
 import armswarm as aw
 from armswarm.errors import InvalidInputError, UnknownChoiceError
@@ -157,11 +158,7 @@ def _imports(module_file: pathlib.Path, package: str) -> set[str]:
     out = set()
     for node in ast.walk(ast.parse(module_file.read_text())):
         if isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")[: len(package.split(".")) - node.level + 1]
-                target = ".".join(base + ([node.module] if node.module else []))
-            else:
-                target = node.module or ""
+            target = import_target(node, package)
             out |= {target, *(f"{target}.{a.name}" for a in node.names)}
         elif isinstance(node, ast.Import):
             out |= {a.name for a in node.names}

@@ -8,6 +8,7 @@ import pathlib
 
 import numpy as np
 import pytest
+from import_graph import import_target
 
 import armswarm as aw
 from armswarm.choices import PLANNERS, path_planner, register_planner
@@ -37,11 +38,7 @@ def _top_level_imports(name: str) -> set[str]:
             stack += [*node.body, *getattr(node, "orelse", []), *getattr(node, "finalbody", []),
                       *(s for h in getattr(node, "handlers", []) for s in h.body)]
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")[: len(package.split(".")) - node.level + 1]
-                target = ".".join(base + ([node.module] if node.module else []))
-            else:
-                target = node.module or ""
+            target = import_target(node, package)
             out.add(target)
             out |= {f"{target}.{a.name}" for a in node.names if _module_file(f"{target}.{a.name}") is not None}
         elif isinstance(node, ast.Import):
