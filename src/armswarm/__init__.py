@@ -1,5 +1,6 @@
 """armswarm: collision-free goal reaching and trajectory planning for redundant arms with DE and PSO."""
 
+from .cartesian import CartesianPlan, plan_cartesian
 from .errors import (
     ArmswarmError,
     ArmswarmWarning,
@@ -28,6 +29,7 @@ __all__ = [
     "ArmswarmWarning", "OptionIgnoredWarning",
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
     "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "JointGoal", "PlanSettings",
+    "plan_cartesian", "CartesianPlan",
     "Problem", "build_problem",
     "Box", "Capsule", "Cylinder", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 
+from ..cartesian import plan_cartesian
 from ..checks import html_path
 from ..choices import TIMINGS, planner_choices
-from ..errors import InvalidInputError
-from ..goal import JointGoal
+from ..errors import InvalidInputError, OptionIgnoredWarning
+from ..goal import JointGoal, pose_matrix
 from ..path.timing import write_trajectory_csv
 from ..planner import plan
 from ..scenarios import load_scene
@@ -43,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
         args.trajectory_csv = output_path(args.trajectory_csv, "--trajectory-csv")
     robot = robot_from_args(args)
     scene = load_scene(args.scene)
+    if args.cartesian:
+        return _run_cartesian(args, robot, scene)
     goal = JointGoal(start_from_args(args.joint_goal)) if args.joint_goal else goal_from_args(args)
     settings = settings_from_args(args, padding=args.padding, timing=args.timing, velocity_scale=args.velocity_scale,
                                   acceleration_scale=args.acceleration_scale, path_planner=args.path_planner,
@@ -63,6 +67,49 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK if result.success else EXIT_FAILED
 
 
+# Options of plan that a straight-line motion (--cartesian) does not read: it searches no goal configuration.
+_SEARCH_ONLY = ("method", "strategy", "pop_size", "max_iter", "no_polish", "seed")
+
+
+def cartesian_poses(args: argparse.Namespace) -> list:
+    """``--cartesian X Y Z [X Y Z ...]`` as positions, or with ``--quat`` / ``--rpy`` as 4x4 poses of that
+    orientation."""
+    values = args.cartesian
+    if len(values) % 3:
+        raise InvalidInputError(f"--cartesian takes positions X Y Z, three values each, got {len(values)} values")
+    points = [values[i:i + 3] for i in range(0, len(values), 3)]
+    if args.quat is None and args.rpy is None:
+        return points
+    return [pose_matrix(p, quat=args.quat, rpy=args.rpy) for p in points]
+
+
+def _run_cartesian(args: argparse.Namespace, robot, scene) -> int:
+    """``plan --cartesian``: the tool along straight segments through the positions (exit 0 when the whole
+    line is followed, 1 for a partial motion)."""
+    for name in _SEARCH_ONLY:
+        value = getattr(args, name)
+        if value not in (None, False):
+            warnings.warn(f"--{name.replace('_', '-')} has no effect with --cartesian (no goal configuration is "
+                          "searched)", OptionIgnoredWarning, stacklevel=2)
+    if args.no_path or args.path_planner != "armswarm":
+        raise InvalidInputError("--cartesian plans its own straight-line path: drop --no-path and --path-planner")
+    result = plan_cartesian(robot, cartesian_poses(args), scene, start=start_from_args(args.start),
+                            max_deviation=args.tol, max_rotation_deviation=args.rot_tol, padding=args.padding,
+                            timing=args.timing, velocity_scale=args.velocity_scale,
+                            acceleration_scale=args.acceleration_scale)
+    if args.trajectory_csv and result.trajectory is not None:
+        write_trajectory_csv(result.trajectory, list(robot.joint_names), args.trajectory_csv)
+    html = result.save_html(args.html) if args.html else None
+    if args.json:
+        print(json.dumps(json_ready({**result.to_dict(), "html": None if html is None else str(html)}),
+                         allow_nan=False))
+    else:
+        print(result.summary())
+        if html is not None:
+            print(f"  animation written to {html} ({html.stat().st_size / 1e6:.1f} MB, open it in any browser)")
+    return EXIT_OK if result.success else EXIT_FAILED
+
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plan", help="find a collision-free goal configuration",
                        description="Find a collision-free configuration that puts the tip on GOAL.")
@@ -75,6 +122,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     goal.add_argument("--joint-goal", nargs="+", metavar="Q",
                       help="a goal configuration instead of a tip goal: joint values (rad) or a named state; the "
                            "path goes to exactly it")
+    goal.add_argument("--cartesian", type=finite_float, nargs="+", metavar="X",
+                      help="move the tool in straight lines from the start through positions X Y Z [X Y Z ...], "
+                           "holding the start's orientation (with --quat/--rpy: turning to that one); --tol and "
+                           "--rot-tol are then the deviation allowed (default 1 mm for an arm in metres, 0.01 rad)")
     add_orientation_args(p)
     p.add_argument("--start", nargs="+", default=None, metavar="Q",
                    help="start configuration: joint values (rad), or the name of one of the robot's named states "
