@@ -194,3 +194,19 @@ def test_the_cli_exits_0_when_followed_1_when_partial_2_on_bad_input(capsys):
     assert code == 1 and data["status"] == "out_of_reach" and 0 < data["fraction"] < 1
     assert main(["plan", "--robot", "panda-lite", "--cartesian", x, y, *start]) == 2
     assert "three values each" in capsys.readouterr().err
+
+
+def test_the_mesh_panda_follows_a_line_down_onto_a_table_checked_on_its_hulls_and_its_meshes(panda):
+    start = panda.named_states["default"]
+    pose0 = panda.fk_pose(start)
+    end = pose0[:3, 3] + [0.0, 0.0, -0.2]
+    table = aw.Box(size=(0.2, 0.2, 0.05), center=(end[0], end[1], end[2] - 0.06), name="table")
+    result = aw.plan_cartesian(panda, [end], [table], start=start)
+    assert result.success and result.deviation <= 1e-3
+    model, geometry = independent_model(panda, aw.Scene([table]))  # the URDF's meshes, the fingers locked
+    data, gdata = model.createData(), pin.GeometryData(geometry)
+    frame = model.getFrameId(panda.tip)
+    for q in dense(result.path, 50):
+        assert not pin.computeCollisions(model, data, geometry, gdata, q, True)
+        pin.framesForwardKinematics(model, data, q)
+        assert distance_to_segment(data.oMf[frame].translation[None], pose0[:3, 3], end)[0] <= 1e-3
