@@ -1,5 +1,6 @@
 """armswarm: collision-free goal reaching and trajectory planning for redundant arms with DE and PSO."""
 
+from .control import ComputedTorque, Controller
 from .errors import (
     ArmswarmError,
     ArmswarmWarning,
@@ -9,6 +10,7 @@ from .errors import (
     SceneError,
     UnknownChoiceError,
 )
+from .execution import Execution, simulate
 from .goal import JointGoal
 from .library import bundled_robots, load_robot, robot_catalogue, robot_names, robot_path
 from .many import ManySolutions, solve_many
@@ -28,6 +30,6 @@ __all__ = [
     "ArmswarmWarning", "OptionIgnoredWarning",
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
     "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "JointGoal", "PlanSettings",
-    "Problem", "build_problem",
+    "Problem", "build_problem", "simulate", "Execution", "ComputedTorque", "Controller",
     "Box", "Capsule", "Cylinder", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]

@@ -150,16 +150,27 @@ class Plan:
         """(K, nq) certified waypoints from ``start`` to ``q`` (``path_info.path``), or None."""
         return None if self.path_info is None else self.path_info.path
 
-    def save_html(self, path: str | Path, *, swarm: bool = True, camera: Any = None) -> Path:
+    def save_html(self, path: str | Path, *, swarm: bool = True, camera: Any = None, execution: Any = None) -> Path:
         """Write one self-contained HTML animation of this plan (:func:`armswarm.viz.save_plan_html`).
 
         ``swarm=True`` adds faint ghost arms of the swarm's best configuration per iteration;
         ``camera``: ``"auto"`` (default: the arm, its motion and the goal, past the obstacles),
-        ``"scene"`` or a position and target (:func:`~armswarm.viz.save_plan_html`).
+        ``"scene"`` or a position and target (:func:`~armswarm.viz.save_plan_html`); ``execution``: an
+        :class:`~armswarm.Execution` of this plan (:meth:`simulate`), drawn as a second, translucent arm.
         """
         from .viz import save_plan_html
 
-        return save_plan_html(self, path, swarm=swarm, camera=camera)
+        return save_plan_html(self, path, swarm=swarm, camera=camera, execution=execution)
+
+    def simulate(self, controller: Any = None, rate_hz: float = 1000.0, *, settle_s: float = 0.5,
+                 q0: Any = None, qd0: Any = None, clearance_every: int = 1) -> Any:
+        """Execute :attr:`trajectory` under feedback control on the robot's dynamics and return the
+        :class:`~armswarm.Execution` (:func:`armswarm.simulate`: computed torque + PD by default,
+        torques clipped at the URDF's effort limits, RK4 at ``rate_hz``, ``settle_s`` at the end)."""
+        from .execution import simulate_plan
+
+        return simulate_plan(self, controller=controller, rate_hz=rate_hz, settle_s=settle_s, q0=q0, qd0=qd0,
+                             clearance_every=clearance_every)
 
     def show(self, path: str | Path | None = None, *, swarm: bool = True, camera: Any = None,
              meshcat: Any = None) -> Any:

@@ -2,7 +2,8 @@
 
 - :class:`Recorder`: build a scene (robots, obstacles, goal, configurations, keyframes) and write
   one self-contained ``.html`` page that plays in any browser, offline.
-- :func:`save_plan_html`: a :class:`~armswarm.Plan` as such a page (what ``Plan.save_html`` calls).
+- :func:`save_plan_html`: a :class:`~armswarm.Plan` as such a page (what ``Plan.save_html`` calls);
+  :func:`save_execution_html`: planned and executed motion together (``Execution.save_html``).
 - :class:`RecorderVisualizer`: a ``meshcat.Visualizer`` whose window records commands
   (:class:`RecordingWindow`), for code written against meshcat or Pinocchio's ``MeshcatVisualizer``.
 - :func:`screenshot_html`: a PNG of a page, in headless Chromium (needs playwright and a Chromium).
@@ -22,6 +23,7 @@ from .arm import ArmDrawing  # noqa: E402
 from .camera import CameraView, frame_box  # noqa: E402
 from .plan_html import (  # noqa: E402
     plan_recorder,
+    save_execution_html,
     save_plan_html,
     trajectory_of,
     trajectory_source,
@@ -38,7 +40,7 @@ def screenshot_html(*args, **kwargs):
 
 
 __all__ = [
-    "Recorder", "save_plan_html", "plan_recorder", "trajectory_of", "trajectory_source",
+    "Recorder", "save_plan_html", "save_execution_html", "plan_recorder", "trajectory_of", "trajectory_source",
     "RecorderVisualizer", "RecordingWindow", "SetCamTarget", "ArmDrawing", "CameraView", "frame_box",
     "screenshot_html",
 ]

@@ -19,6 +19,7 @@ from ..errors import InvalidInputError
 from ..robot import Robot
 from ..wording import plural
 from .camera import CameraView, frame_box
+from .execution_html import add_execution, execution_recorder
 from .recorder import Recorder
 
 # Without a trajectory, the straight joint-space line from start to goal lasts this long (s).
@@ -96,10 +97,11 @@ def plan_caption(plan: Any) -> tuple[str, list[str]]:
 
 
 def plan_recorder(plan: Any, *, swarm: bool = True, swarm_configs: Any = None, title: str | None = None,
-                  camera: Any = None, max_faces: int | None = None) -> Recorder:
+                  camera: Any = None, max_faces: int | None = None, execution: Any = None) -> Recorder:
     """A :class:`Recorder` holding ``plan``'s scene, animation and caption (before writing); ``camera``
     as in :func:`save_plan_html`; ``max_faces``: the robot's meshes simplified to at most that many
-    triangles (None: as they are)."""
+    triangles (None: as they are); ``execution``: an :class:`~armswarm.Execution` drawn beside the plan
+    (:func:`~armswarm.viz.execution_html.add_execution`)."""
     robot = getattr(plan, "robot", None)
     if not isinstance(robot, Robot):
         raise InvalidInputError("the plan has no robot attached (plan.robot is None); plans made by "
@@ -116,6 +118,8 @@ def plan_recorder(plan: Any, *, swarm: bool = True, swarm_configs: Any = None, t
         if configs is not None and len(configs):
             rec.add_ghosts(np.asarray([np.asarray(c, dtype=float).reshape(-1) for c in configs]))
     rec.add_trajectory(t, Q)
+    if execution is not None:
+        lines = [*lines, add_execution(rec, execution, robot=robot)]
     rec.set_caption(title or head, lines)
     set_plan_camera(rec, camera)
     return rec
@@ -142,7 +146,7 @@ def set_plan_camera(rec: Recorder, camera: Any) -> None:
 
 
 def save_plan_html(plan: Any, path: str | Path, *, swarm: bool = True, swarm_configs: Any = None,
-                   title: str | None = None, camera: Any = None) -> Path:
+                   title: str | None = None, camera: Any = None, execution: Any = None) -> Path:
     """Write ``plan`` as one self-contained HTML page and return its path.
 
     Args:
@@ -158,9 +162,26 @@ def save_plan_html(plan: Any, path: str | Path, *, swarm: bool = True, swarm_con
             from the first direction in which no obstacle hides the goal; ``"scene"`` frames
             everything drawn; or a :class:`~armswarm.viz.camera.CameraView`, ``(position, target)``
             or ``{"position": ..., "target": ..., "fov_deg": ...}`` in the world frame (robot units).
+        execution: an :class:`~armswarm.Execution` of the plan (``plan.simulate()``): the executed motion
+            as a second, translucent arm in :data:`~armswarm.viz.execution_html.EXECUTED_COLOR`, with its
+            tip path and a caption line (errors, saturation, clearance).
     """
     return plan_recorder(plan, swarm=swarm, swarm_configs=swarm_configs, title=title,
-                         camera=camera).write_html(path)
+                         camera=camera, execution=execution).write_html(path)
+
+
+def save_execution_html(execution: Any, path: str | Path, *, swarm: bool = True, camera: Any = None,
+                        title: str | None = None) -> Path:
+    """Write the planned and the executed motion of ``execution`` as one self-contained page and return
+    its path: the plan's page with the executed arm (:func:`save_plan_html`) when ``execution.plan`` is
+    set, else the reference and the executed arm (:func:`~armswarm.viz.execution_html.execution_recorder`);
+    ``swarm``, ``camera`` and ``title`` as for :func:`save_plan_html`."""
+    plan = getattr(execution, "plan", None)
+    if plan is not None:
+        return save_plan_html(plan, path, swarm=swarm, camera=camera, title=title, execution=execution)
+    rec = execution_recorder(execution, title=title)
+    set_plan_camera(rec, camera)
+    return rec.write_html(path)
 
 
 def plan_iframe(plan: Any, *, swarm: bool = True, camera: Any = None, height_px: int = 480,
