@@ -169,7 +169,7 @@ def test_the_executed_clearance_is_the_pendulums_analytic_distance(pendulum):
         planned = np.linalg.norm(bob_position(ex.q_ref[:, 0]) - center, axis=1) - BALL - radius
         assert ex.clearance == pytest.approx(analytic.min(), abs=1e-9)
         assert ex.planned_clearance == pytest.approx(planned.min(), abs=1e-9)
-        assert ex.touched is touches
+        assert ex.touched is touches and ex.self_clearance == math.inf  # one link: no pair of its own
         if touches:
             assert ex.first_contact_s == pytest.approx(ex.t[np.argmax(analytic <= 0)])
         else:
@@ -281,7 +281,13 @@ def test_panda_plan_executes_within_a_millimetre_without_contact(tmp_path):
     assert ex.completed and not ex.saturated and not ex.touched
     assert ex.max_joint_error < 1e-3 and ex.max_tip_error < 1e-3 and ex.final_tip_error < 1e-6
     assert ex.clearance > 0 and ex.clearance == pytest.approx(ex.planned_clearance, abs=1e-3)
-    assert ex.clearance == pytest.approx(robot.clearance(ex.q, scene).min())
+    assert ex.clearance == pytest.approx(robot.clearance(ex.q, scene, self_collision=False).min())
+    assert ex.self_clearance == pytest.approx(ex.planned_self_clearance, abs=1e-3) and ex.self_clearance > 0
+    # the same path three times as fast: the wrist's 12 N m no longer suffice, and the motion drifts off the plan
+    fast = Trajectory(plan.path, plan.trajectory.velocity_limit * 3, plan.trajectory.acceleration_limit * 6)
+    hurried = aw.simulate(robot, fast, scene)
+    assert hurried.saturated and set(hurried.saturated_joints) <= set(robot.joint_names[4:])
+    assert hurried.max_joint_error > 100 * ex.max_joint_error
     blobs = _blobs(plan.save_html(tmp_path / "panda.html", execution=ex).read_text())
     assert ROOT + "executed/j01_panda_joint1" in _tracks(blobs) and ROOT + "robot/j01_panda_joint1" in _tracks(blobs)
     assert ex.save_html(tmp_path / "same.html").read_text().count("executed arm") >= 1

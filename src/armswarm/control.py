@@ -163,9 +163,9 @@ class ComputedTorque:
 
     def describe(self) -> str:
         """A few words for captions and summaries."""
-        if self.kp is None and self.kd is None:
-            return f"computed torque, {self.frequency_hz:.3g} Hz, damping {self.damping:.3g}"
-        return f"computed torque, kp {np.round(self.kp, 4).tolist()}, kd {np.round(self.kd, 4).tolist()}"
+        kp = f"{self.frequency_hz:.3g} Hz" if self.kp is None else f"kp {np.round(self.kp, 4).tolist()}"
+        kd = f"damping {self.damping:.3g}" if self.kd is None else f"kd {np.round(self.kd, 4).tolist()}"
+        return f"computed torque, {kp}, {kd}"
 
     def check_rate(self, nq: int, dt: float, joint_names: Sequence[str]) -> None:
         """Refuse gains whose error dynamics are unstable when the torque is held for ``dt`` seconds:

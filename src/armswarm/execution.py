@@ -15,7 +15,8 @@ The scheme, at ``rate_hz`` (default 1000 Hz, step ``dt = 1 / rate_hz``):
 
 What is measured (:class:`Execution`): the joint and tool (tip frame) tracking errors against the
 reference at the same times, torque saturation, and the clearance of the executed configurations on
-the robot's exact collision geometry (``robot.clearance``), beside the planned one at the same times.
+the robot's exact collision geometry (``robot.clearance``), to the obstacles and between its own links,
+beside the planned configurations' at the same times.
 """
 
 from __future__ import annotations
@@ -61,11 +62,14 @@ class Execution:
         effort_limit: (nq,) the limits applied (``inf`` where the URDF gives none: no clipping);
             unlimited_joints: the names of those joints.
         clearance: the minimum over the executed configurations (every ``clearance_every``-th,
-            and the last) of ``robot.clearance(q, scene)``: the exact signed distance of the
-            robot's collision geometry to the obstacles and between its links (negative:
-            penetration; ``inf`` with nothing to collide with); planned_clearance: the same over
-            the reference configurations of the same times; touched: ``clearance <= 0``;
-            first_contact_s: the first time checked at which it touched (None).
+            and the last) of ``robot.clearance(q, scene, self_collision=False)``: the exact signed
+            distance of the robot's collision geometry (links fixed to the world included: a base
+            standing on a table sets it) to the obstacles (negative: penetration; ``inf`` without
+            obstacles); self_clearance: the same between the robot's own checked link pairs
+            (``robot.clearance(q)``); planned_clearance, planned_self_clearance: the same over the
+            reference configurations of the same times; touched: whether an executed configuration
+            touched an obstacle or itself (a clearance <= 0); first_contact_s: the first time checked
+            at which it did (None).
         joint_limit_excess: how far the executed motion went beyond the joint limits (0: within them).
         completed: False when the state stopped being finite (a diverging custom controller); the
             arrays then end at the last finite step and ``message`` says when.
@@ -95,7 +99,9 @@ class Execution:
     effort_limit: np.ndarray
     unlimited_joints: tuple[str, ...]
     clearance: float
+    self_clearance: float
     planned_clearance: float
+    planned_self_clearance: float
     touched: bool
     first_contact_s: float | None
     joint_limit_excess: float
@@ -125,7 +131,8 @@ class Execution:
             f"  robot {name}, {how}, {self.rate_hz:.4g} Hz ({self.integrator}), settle {self.settle_s:.3g} s",
             f"  max error: joints {self.max_joint_error:.3e} rad, tip {self.max_tip_error:.3e}"
             f"   final: joints {self.final_joint_error:.3e}, tip {self.final_tip_error:.3e}",
-            f"  {sat}; clearance executed {self.clearance:.4g} (planned {self.planned_clearance:.4g})"
+            f"  {sat}; clearance executed {self.clearance:.4g} (planned {self.planned_clearance:.4g}), self "
+            f"{self.self_clearance:.4g} (planned {self.planned_self_clearance:.4g})"
             f"{touched}",
         ]
         if self.unlimited_joints:
@@ -216,10 +223,11 @@ def _run(dyn: Dynamics, controller: Controller, times: np.ndarray, refs: tuple, 
     return rec
 
 
-def _clearances(robot: Robot, scene: Scene, Q: np.ndarray, every: int) -> tuple[np.ndarray, np.ndarray]:
-    """(indices checked, their exact clearances): every ``every``-th row and the last."""
-    idx = np.unique(np.append(np.arange(0, len(Q), every), len(Q) - 1))
-    return idx, np.asarray(robot.clearance(Q[idx], scene), dtype=float).reshape(-1)
+def _clearances(robot: Robot, scene: Scene, Q: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The exact clearances of the rows ``idx`` of ``Q``: (to the obstacles, between the robot's own links)."""
+    Qc = Q[idx]
+    obstacles = robot.clearance(Qc, scene, self_collision=False) if len(scene) else np.full(len(Qc), np.inf)
+    return np.asarray(obstacles, dtype=float).reshape(-1), np.asarray(robot.clearance(Qc), dtype=float).reshape(-1)
 
 
 def _excess(robot: Robot, Q: np.ndarray) -> float:
@@ -289,10 +297,10 @@ def _measure(robot: Robot, scene: Scene, trajectory: Any, times: np.ndarray, ref
     tip_err = np.linalg.norm(tip - tip_ref, axis=1)
     clipped = np.abs(raw) > dyn.effort_limit
     per_joint = clipped.sum(axis=0)
-    every = settings["clearance_every"]
-    idx, executed = _clearances(robot, scene, Q, every)
-    planned = _clearances(robot, scene, q_ref, every)[1]
-    touching = idx[executed <= 0]
+    idx = np.unique(np.append(np.arange(0, n, settings["clearance_every"]), n - 1))
+    executed, own = _clearances(robot, scene, Q, idx)
+    planned, planned_own = _clearances(robot, scene, q_ref, idx)
+    touching = idx[(executed <= 0) | (own <= 0)]
     if run.diverged_at is None:
         message = (f"tracked {settings['duration_s']:.3g} s of motion and {settings['settle_s']:.3g} s of settling; "
                    f"largest joint error {joint_err.max():.3g} rad")
@@ -306,7 +314,8 @@ def _measure(robot: Robot, scene: Scene, trajectory: Any, times: np.ndarray, ref
         saturated_steps=int(clipped.any(axis=1).sum()),
         saturated_joints=tuple(name for name, c in zip(robot.joint_names, per_joint) if c),
         saturation_steps=per_joint, peak_torque=np.abs(raw).max(axis=0), effort_limit=np.array(dyn.effort_limit),
-        unlimited_joints=dyn.unlimited_joints, clearance=float(executed.min()), planned_clearance=float(planned.min()),
+        unlimited_joints=dyn.unlimited_joints, clearance=float(executed.min()), self_clearance=float(own.min()),
+        planned_clearance=float(planned.min()), planned_self_clearance=float(planned_own.min()),
         touched=bool(len(touching)), first_contact_s=float(t[touching[0]]) if len(touching) else None,
         joint_limit_excess=_excess(robot, Q), completed=run.diverged_at is None, message=message, **settings)
 

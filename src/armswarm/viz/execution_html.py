@@ -22,19 +22,20 @@ EXECUTED_OPACITY = 0.45
 EXECUTED_LAYER = "executed"
 
 
-def execution_caption(execution: Any) -> str:
-    """One caption line: rate, errors, saturation and clearance of the executed motion."""
+def execution_caption(execution: Any) -> list[str]:
+    """Two caption lines: the controller and the errors; saturation and the executed clearance."""
     how = execution.controller.describe() if hasattr(execution.controller, "describe") else "custom controller"
     sat = f"saturated in {execution.saturated_steps} steps" if execution.saturated else "no saturation"
     touched = f", touched at {execution.first_contact_s:.3f} s" if execution.touched else ""
-    return (f"executed ({how}, {execution.rate_hz:.4g} Hz): max joint error {execution.max_joint_error:.3g} rad · "
-            f"tip error {execution.max_tip_error:.3g} · final {execution.final_tip_error:.3g} · {sat} · "
-            f"clearance {execution.clearance:.3g} (planned {execution.planned_clearance:.3g}){touched}")
+    return [f"executed ({how}, {execution.rate_hz:.4g} Hz): max joint error {execution.max_joint_error:.3g} rad · "
+            f"tip error {execution.max_tip_error:.3g} · final {execution.final_tip_error:.3g}",
+            f"{sat} · executed clearance {execution.clearance:.3g} (planned {execution.planned_clearance:.3g}) · "
+            f"self {execution.self_clearance:.3g}{touched}"]
 
 
-def add_execution(rec: Recorder, execution: Any, *, robot: Robot | None = None) -> str:
+def add_execution(rec: Recorder, execution: Any, *, robot: Robot | None = None) -> list[str]:
     """Add the executed arm, animated along ``execution.q`` from the same start time as the planned arm,
-    and its tip path; returns the caption line (:func:`execution_caption`)."""
+    and its tip path; returns the caption lines (:func:`execution_caption`)."""
     robot = robot if robot is not None else getattr(execution, "robot", None)
     if not isinstance(robot, Robot):
         raise InvalidInputError("the execution has no robot attached (execution.robot is None)")
@@ -63,6 +64,5 @@ def execution_recorder(execution: Any, *, title: str | None = None) -> Recorder:
     if scene is not None and len(scene):
         rec.add_obstacles(scene)
     rec.add_trajectory(execution.t, execution.q_ref)
-    line = add_execution(rec, execution, robot=robot)
-    rec.set_caption(head, [line])
+    rec.set_caption(head, add_execution(rec, execution, robot=robot))
     return rec

@@ -119,7 +119,7 @@ def plan_recorder(plan: Any, *, swarm: bool = True, swarm_configs: Any = None, t
             rec.add_ghosts(np.asarray([np.asarray(c, dtype=float).reshape(-1) for c in configs]))
     rec.add_trajectory(t, Q)
     if execution is not None:
-        lines = [*lines, add_execution(rec, execution, robot=robot)]
+        lines = [*lines, *add_execution(rec, execution, robot=robot)]
     rec.set_caption(title or head, lines)
     set_plan_camera(rec, camera)
     return rec
