@@ -38,8 +38,9 @@ from .scene import ObstacleLike, Scene, as_scene
 #: After the trajectory, its last configuration is held this long (s) before the final error is read.
 DEFAULT_SETTLE_S = 0.5
 DEFAULT_RATE_HZ = 1000.0
-#: A simulation takes at most this many control steps (about 20 minutes of motion at 1 kHz).
-MAX_STEPS = 1_200_000
+#: A simulation takes at most this many control steps (200 s of motion at 1 kHz; a 7-joint arm's
+#: record then takes about 100 MB).
+MAX_STEPS = 200_000
 
 
 @dataclass(frozen=True)
@@ -139,13 +140,13 @@ class Execution:
             lines.append(f"  no effort limit in the URDF (not clipped): {', '.join(self.unlimited_joints)}")
         return "\n".join(lines)
 
-    def save_html(self, path: str | Path, **options: Any) -> Path:
+    def save_html(self, path: str | Path, *, swarm: bool = True, camera: Any = None, title: str | None = None) -> Path:
         """One HTML page with the planned and the executed motion together
         (:func:`armswarm.viz.plan_html.save_execution_html`: with a plan, its page with the executed arm
         added; ``swarm``, ``camera``, ``title`` as for ``Plan.save_html``)."""
         from .viz.plan_html import save_execution_html
 
-        return save_execution_html(self, path, **options)
+        return save_execution_html(self, path, swarm=swarm, camera=camera, title=title)
 
 
 def _trajectory(value: Any) -> Any:

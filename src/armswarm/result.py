@@ -13,13 +13,16 @@ import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .path import PathResult, Trajectory
 from .robot import Robot
 from .scene import Scene
+
+if TYPE_CHECKING:
+    from .execution import Execution
 
 
 @dataclass(frozen=True)
@@ -163,7 +166,7 @@ class Plan:
         return save_plan_html(self, path, swarm=swarm, camera=camera, execution=execution)
 
     def simulate(self, controller: Any = None, rate_hz: float = 1000.0, *, settle_s: float = 0.5,
-                 q0: Any = None, qd0: Any = None, clearance_every: int = 1) -> Any:
+                 q0: Any = None, qd0: Any = None, clearance_every: int = 1) -> Execution:
         """Execute :attr:`trajectory` under feedback control on the robot's dynamics and return the
         :class:`~armswarm.Execution` (:func:`armswarm.simulate`: computed torque + PD by default,
         torques clipped at the URDF's effort limits, RK4 at ``rate_hz``, ``settle_s`` at the end)."""
