@@ -1,6 +1,7 @@
 """armswarm: collision-free goal reaching and trajectory planning for redundant arms with DE and PSO."""
 
 from .cartesian import CartesianPlan, plan_cartesian
+from .control import ComputedTorque, Controller
 from .errors import (
     ArmswarmError,
     ArmswarmWarning,
@@ -10,6 +11,7 @@ from .errors import (
     SceneError,
     UnknownChoiceError,
 )
+from .execution import Execution, simulate
 from .goal import JointGoal
 from .library import bundled_robots, load_robot, robot_catalogue, robot_names, robot_path
 from .many import ManySolutions, solve_many
@@ -30,6 +32,6 @@ __all__ = [
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
     "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "JointGoal", "PlanSettings",
     "plan_cartesian", "CartesianPlan",
-    "Problem", "build_problem",
+    "Problem", "build_problem", "simulate", "Execution", "ComputedTorque", "Controller",
     "Box", "Capsule", "Cylinder", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]
