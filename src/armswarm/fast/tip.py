@@ -1,7 +1,7 @@
 """Compiled tip kinematics of the fast model: the tip's pose and Jacobian, damped least squares steps.
 
 The tip row (``arm[9]``, layout ``TIP_*``) holds the tip frame's joint and its fixed placement in that
-joint's frame. :func:`tip_pose` reads joint placements computed by :func:`~armswarm.fast.kernels.fk`;
+joint's frame. :func:`tip_pose` reads joint placements computed by :func:`~armswarm.fast.kinematics.fk`;
 :func:`tip_jacobian` builds the world-aligned Jacobian (linear rows first) column by column: a revolute
 joint j moves the tip by ``w_j x (p - o_j)`` and turns it about ``w_j`` (its world axis), a prismatic one
 moves it along ``w_j``; joints off the tip's chain have zero columns. :func:`dls_step` solves the damped
@@ -15,7 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import ARM_AXIS, ARM_KIND, ARM_PARENT, ARM_Q, fk
+from .kinematics import fk
+from .layout import ARM_AXIS, ARM_KIND, ARM_PARENT, ARM_Q
 
 # The tip row: its joint (-1: the world), its placement in that joint's frame (3 x 4, row-major).
 TIP_JOINT, TIP_PLACEMENT, TIP_WIDTH = 0, 1, 13

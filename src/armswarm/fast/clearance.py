@@ -1,0 +1,186 @@
+"""Compiled clearance queries of the fast model: per component, a lower bound on its exact distance.
+
+A *component* is each moving collision body against every obstacle, then each self-collision pair. Its
+clearance is computed only as far as the caller needs it, in three levels, each a valid lower bound on
+its own: the body's bounding ball, its sphere cover, and, when those come within ``fine``, GJK on the
+body's convex hull (:func:`~armswarm.fast.distance.gjk`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .distance import gjk, point_distance
+from .kinematics import fk, transform_point
+from .layout import BODY_BALL, BODY_H0, BODY_JOINT, BODY_S0, BODY_S1, OBS_BALL
+
+_INF = np.inf
+# Subtracted from every clearance (length unit): coal, the exact reference, counts two shapes nearer than
+# its GJK tolerance (1e-6 by default, absolute) as touching, so nearer than that is never called free here.
+_SLACK = 2e-6
+
+
+@njit(cache=True, inline="always")
+def _world_spheres(T: np.ndarray, W: np.ndarray, stamp: np.ndarray, now: int, B: np.ndarray, SPH: np.ndarray,
+                   g: int) -> None:
+    """World centres of body g's spheres into W, computed once per configuration (``stamp[g] == now``)."""
+    if stamp[g] != now:
+        j = int(B[g, BODY_JOINT])
+        for s in range(int(B[g, BODY_S0]), int(B[g, BODY_S1])):
+            W[s, 0], W[s, 1], W[s, 2] = transform_point(T, j, SPH[s, 0], SPH[s, 1], SPH[s, 2])
+        stamp[g] = now
+
+
+@njit(cache=True)
+def _body_obstacle(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndarray, W: np.ndarray,
+                   stamp: np.ndarray, now: int, B: np.ndarray, SPH: np.ndarray, HV: np.ndarray, ADJS: np.ndarray,
+                   ADJ: np.ndarray, O: np.ndarray, PV: np.ndarray, PVI: np.ndarray, PN: np.ndarray,
+                   PNI: np.ndarray, g: int, o: int, d: float, best: float, fine: float) -> float:
+    """min(best, lower bound on the distance of body g to obstacle o), its ball ``d`` from it: the
+    sphere cover, GJK on the hull when those come within ``fine`` (module docstring)."""
+    _world_spheres(T, W, stamp, now, B, SPH, g)
+    m = _INF
+    for s in range(int(B[g, BODY_S0]), int(B[g, BODY_S1])):
+        ds = point_distance(W[s, 0], W[s, 1], W[s, 2], O, o, PN, PNI) - SPH[s, 3]
+        if ds < m:
+            m = ds
+    if d > m:
+        m = d
+    if m < best and m < fine:
+        lb = gjk(T, G, warm, last, g * len(O) + o, B, HV, ADJS, ADJ, g, -1, O, PV, PVI, o, min(best, fine))
+        if lb > m:
+            m = lb
+    return min(best, m)
+
+
+@njit(cache=True)
+def _body_body(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndarray, W: np.ndarray,
+               stamp: np.ndarray, now: int, B: np.ndarray, SPH: np.ndarray, HV: np.ndarray, ADJS: np.ndarray,
+               ADJ: np.ndarray, O: np.ndarray, PV: np.ndarray, PVI: np.ndarray, slot: int, g: int, h: int,
+               d: float, bx: float, by: float, bz: float, best: float, fine: float) -> float:
+    """min(best, lower bound on the distance between bodies g and h), their balls ``d`` apart (h's
+    centred at b): per sphere of g, its distance to h's ball or to h's nearest sphere; then GJK."""
+    _world_spheres(T, W, stamp, now, B, SPH, g)
+    _world_spheres(T, W, stamp, now, B, SPH, h)
+    rh = B[h, BODY_BALL + 3]
+    h0, h1 = int(B[h, BODY_S0]), int(B[h, BODY_S1])
+    m = _INF
+    for s in range(int(B[g, BODY_S0]), int(B[g, BODY_S1])):
+        x, y, z = W[s, 0], W[s, 1], W[s, 2]
+        to_ball = math.sqrt((x - bx) ** 2 + (y - by) ** 2 + (z - bz) ** 2) - SPH[s, 3] - rh
+        if to_ball >= best:
+            m = min(m, to_ball)
+            continue
+        for t in range(h0, h1):
+            ds = math.sqrt((x - W[t, 0]) ** 2 + (y - W[t, 1]) ** 2 + (z - W[t, 2]) ** 2) - SPH[s, 3] - SPH[t, 3]
+            if ds < m:
+                m = ds
+    if d > m:
+        m = d
+    if m < best and m < fine:
+        lb = gjk(T, G, warm, last, slot, B, HV, ADJS, ADJ, g, h, O, PV, PVI, -1, min(best, fine))
+        if lb > m:
+            m = lb
+    return min(best, m)
+
+
+@njit(cache=True)
+def context(arm: tuple, obs: tuple) -> tuple:
+    """Scratch for :func:`clearances_at`: (joint placements (nj + 1, 3, 4), GJK's simplex rows (12, 3),
+    each body's last support vertex (hill climbing), world sphere centres (S, 3), the configuration
+    number each body's centres are for, the current configuration's number (1,), each pair's last
+    separating direction (bodies x obstacles, then self pairs: GJK's first guess))."""
+    B = arm[1]
+    nb = len(B)
+    warm = np.empty(nb, dtype=np.int64)
+    for g in range(nb):
+        warm[g] = int(B[g, BODY_H0])
+    return (np.empty((len(arm[0]) + 1, 3, 4)), np.empty((12, 3)), warm, np.empty((len(arm[2]), 3)),
+            np.full(nb, -1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+            np.zeros((nb * len(obs[0]) + len(arm[7]), 3)))
+
+
+@njit(cache=True)
+def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding: float, fine: float,
+                  out: np.ndarray) -> bool:
+    """Components' clearance lower bounds at the placements ``ctx[0]`` (:func:`fk`) into ``out``:
+    moving bodies first (less ``padding``), then self pairs, each less a slack of 2e-6 (coal's tolerance).
+    Component k is computed only as far as ``need[k]``: its value is min(lower bound, need[k]) (each
+    level stops as soon as it reaches that), and it is skipped where ``need[k] <= 0``. Returns True
+    when every one computed is > 0. ``ctx``: :func:`context`."""
+    T, G, warm, W, stamp, counter, last = ctx
+    B, SPH, HV, ADJS, ADJ, moving, pairs = arm[1], arm[2], arm[3], arm[4], arm[5], arm[6], arm[7]
+    O, PV, PVI, PN, PNI = obs
+    counter[0] += 1  # a new configuration: the cached sphere centres are stale
+    now = counter[0]
+    nm, no, nb = len(moving), len(O), len(B)
+    free = True
+    for i in range(nm):
+        if need[i] <= 0.0:
+            continue
+        g = moving[i]
+        cx, cy, cz = transform_point(T, int(B[g, BODY_JOINT]), B[g, 1], B[g, 2], B[g, 3])
+        rg = B[g, BODY_BALL + 3]
+        best = need[i] + padding + _SLACK
+        for o in range(no):  # the balls first: most obstacles are far from most bodies
+            ex, ey, ez = cx - O[o, OBS_BALL], cy - O[o, OBS_BALL + 1], cz - O[o, OBS_BALL + 2]
+            reach = best + rg + O[o, OBS_BALL + 3]
+            if ex * ex + ey * ey + ez * ez < reach * reach:
+                d = point_distance(cx, cy, cz, O, o, PN, PNI) - rg
+                if d < best:
+                    best = _body_obstacle(T, G, warm, last, W, stamp, now, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI,
+                                          g, o, d, best, fine + padding)
+        out[i] = best - padding - _SLACK
+        if out[i] <= 0.0:
+            free = False
+    for k in range(len(pairs)):
+        if need[nm + k] <= 0.0:
+            continue
+        g, h = pairs[k, 0], pairs[k, 1]
+        ax, ay, az = transform_point(T, int(B[g, BODY_JOINT]), B[g, 1], B[g, 2], B[g, 3])
+        bx, by, bz = transform_point(T, int(B[h, BODY_JOINT]), B[h, 1], B[h, 2], B[h, 3])
+        d = math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2) - B[g, BODY_BALL + 3] - B[h, BODY_BALL + 3]
+        best = need[nm + k] + _SLACK
+        if d < best:
+            best = _body_body(T, G, warm, last, W, stamp, now, B, SPH, HV, ADJS, ADJ, O, PV, PVI, nb * no + k, g, h,
+                              d, bx, by, bz, best, fine)
+        out[nm + k] = best - _SLACK
+        if out[nm + k] <= 0.0:
+            free = False
+    return free
+
+
+@njit(cache=True)
+def fixed_clearance(arm: tuple, obs: tuple, fixed: np.ndarray, cap: float) -> float:
+    """A lower bound on the distance of the bodies fixed to the world (``fixed``: their indices) to the
+    obstacles, up to ``cap`` (GJK run to convergence; less the slack): constant, so the components leave
+    them out."""
+    T, G, warm, W, stamp, counter, last = context(arm, obs)
+    B, SPH, HV, ADJS, ADJ = arm[1], arm[2], arm[3], arm[4], arm[5]
+    O, PV, PVI, PN, PNI = obs
+    best = cap + _SLACK
+    for g in fixed:
+        cx, cy, cz, rg = B[g, 1], B[g, 2], B[g, 3], B[g, BODY_BALL + 3]
+        for o in range(len(O)):
+            d = point_distance(cx, cy, cz, O, o, PN, PNI) - rg
+            if d < best:
+                best = _body_obstacle(T, G, warm, last, W, stamp, 0, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI,
+                                      g, o, d, best, _INF)
+    return best - _SLACK
+
+
+@njit(cache=True)
+def clearances(Q: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float, fine: float) -> np.ndarray:
+    """(S, nq) configurations -> (S, components) clearance lower bounds, each up to ``cap``
+    (:func:`clearances_at`)."""
+    ncomp = len(arm[6]) + len(arm[7])
+    out = np.empty((len(Q), ncomp))
+    ctx = context(arm, obs)
+    need = np.full(ncomp, cap)
+    for s in range(len(Q)):
+        fk(Q[s], arm[0], ctx[0])
+        clearances_at(ctx, arm, obs, need, padding, fine, out[s])
+    return out

@@ -1,0 +1,172 @@
+"""Compiled motion proofs of the fast model: straight joint-space segments and constant-acceleration arcs.
+
+A motion is collision-free when, for each component, the clearances at its two ends add up to more than
+how far any point of that body (relative to its partner, for a self pair) can move along it
+(``motion_radii @ |b - a|`` for a segment); otherwise the midpoint is evaluated and the halves are judged,
+breadth first (a collision is met early), each only for the components still open and each midpoint
+only as far as its halves need.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .clearance import clearances, clearances_at, context
+from .kinematics import fk
+
+
+@njit(cache=True)
+def proof_work(arm: tuple, obs: tuple, max_evals: int) -> tuple:
+    """Scratch for :func:`prove_segment` (made once per kernel call, reused for every segment):
+    (:func:`context`, clearance rows, pieces, open components per piece, need per component, a
+    configuration, motion bounds per component)."""
+    ncomp, nq = arm[8].shape
+    n = max_evals + 4
+    return (context(arm, obs), np.empty((n, ncomp)), np.empty((n, 4)), np.zeros((n, ncomp), dtype=np.bool_),
+            np.zeros(ncomp), np.empty(nq), np.empty(ncomp))
+
+
+@njit(cache=True)
+def _arc_bounds(v: np.ndarray, acc: np.ndarray, mrad: np.ndarray, ca: np.ndarray, cb: np.ndarray, bound: np.ndarray,
+                opened: np.ndarray) -> bool:
+    """Per component k, how far the arc moves its body at most into ``bound[k]``, and whether its ends'
+    clearances leave it open into ``opened[0, k]``; True when any is open."""
+    ncomp, nq = mrad.shape
+    any_open = False
+    for k in range(ncomp):
+        total = 0.0
+        for j in range(nq):
+            total += max(abs(v[j]), abs(v[j] + acc[j])) * mrad[k, j]
+        bound[k] = total
+        opened[0, k] = ca[k] + cb[k] <= total
+        any_open = any_open or opened[0, k]
+    return any_open
+
+
+@njit(cache=True)
+def _midpoint_need(opened: np.ndarray, i: int, C: np.ndarray, r0: int, r1: int, half: float, bound: np.ndarray,
+                   cap: float, need: np.ndarray) -> float:
+    """What piece i (ends at rows r0, r1 of C, half length ``half``) needs at its midpoint into ``need``:
+    per open component, enough to close both halves (any free value when the ends suffice), 0 for the
+    closed ones. Returns the widest open component's motion bound over the piece."""
+    widest = 0.0
+    for k in range(len(need)):
+        if opened[i, k]:
+            widest = max(widest, 2.0 * half * bound[k])
+            need[k] = min(cap, max((half * bound[k] - min(C[r0, k], C[r1, k])) * (1.0 + 1e-9) + 1e-12, 1e-12))
+        else:
+            need[k] = 0.0
+    return widest
+
+
+@njit(cache=True)
+def _queue_halves(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, r: int, tm: float, half: float,
+                  bound: np.ndarray, tail: int) -> int:
+    """Put the halves of piece i (its midpoint at t = ``tm``, clearances in row r of C) that still have
+    open components at the queue's tail; returns the new tail."""
+    capacity = len(pieces)
+    t0, t1 = pieces[i, 0], pieces[i, 1]
+    r0, r1 = int(pieces[i, 2]), int(pieces[i, 3])
+    for side in range(2):
+        lo_row, hi_row = (r0, r) if side == 0 else (r, r1)
+        still = False
+        slot = tail % capacity
+        for k in range(len(bound)):
+            o = opened[i, k] and C[lo_row, k] + C[hi_row, k] <= half * bound[k]
+            opened[slot, k] = o
+            still = still or o
+        if still:
+            pieces[slot, 0] = t0 if side == 0 else tm
+            pieces[slot, 1] = tm if side == 0 else t1
+            pieces[slot, 2], pieces[slot, 3] = float(lo_row), float(hi_row)
+            tail += 1
+    return tail
+
+
+@njit(cache=True)
+def prove_arc(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, cb: np.ndarray, arm: tuple,
+              obs: tuple, cap: float, padding: float, fine: float, min_bound: float, max_evals: int,
+              work: tuple) -> tuple:
+    """Prove the arc q(t) = q0 + v t + acc t^2 / 2, t in [0, 1], collision-free from its ends'
+    clearances ``ca``, ``cb`` (module docstring; a straight segment a -> b is q0 = a, v = b - a, acc = 0).
+    Joint j moves at most ``max(|v_j|, |v_j + acc_j|)`` per unit of t, so a piece of length L of t moves
+    component k's body at most L x that @ motion_radii[k]. Returns (proven, points evaluated); not
+    proven when a point may collide, a piece below ``min_bound`` (motion bound) stays open, or
+    ``max_evals`` points were not enough. ``work``: :func:`proof_work`."""
+    ctx, C, pieces, opened, need, mid, bound = work
+    nq = len(q0)
+    if not _arc_bounds(v, acc, arm[8], ca, cb, bound, opened):
+        return True, 0
+    C[0] = ca
+    C[1] = cb
+    rows = 2
+    # a piece: t0, t1, the rows of its ends' clearances; its open components in ``opened``
+    pieces[0, 0], pieces[0, 1], pieces[0, 2], pieces[0, 3] = 0.0, 1.0, 0.0, 1.0
+    head, tail = 0, 1
+    evals = 0
+    capacity = len(pieces)
+    while head < tail:
+        i = head % capacity
+        head += 1
+        t0, t1 = pieces[i, 0], pieces[i, 1]
+        half = 0.5 * (t1 - t0)
+        widest = _midpoint_need(opened, i, C, int(pieces[i, 2]), int(pieces[i, 3]), half, bound, cap, need)
+        if widest < min_bound or evals >= max_evals or rows >= len(C) or tail - head + 2 > capacity:
+            return False, evals
+        tm = t0 + half
+        for j in range(nq):
+            mid[j] = q0[j] + tm * (v[j] + 0.5 * tm * acc[j])
+        fk(mid, arm[0], ctx[0])
+        r = rows
+        rows += 1
+        evals += 1
+        if not clearances_at(ctx, arm, obs, need, padding, fine, C[r]):
+            return False, evals
+        tail = _queue_halves(pieces, opened, C, i, r, tm, half, bound, tail)
+    return True, evals
+
+
+@njit(cache=True)
+def prove_segment(a: np.ndarray, b: np.ndarray, ca: np.ndarray, cb: np.ndarray, arm: tuple, obs: tuple,
+                  cap: float, padding: float, fine: float, min_bound: float, max_evals: int,
+                  work: tuple) -> tuple:
+    """:func:`prove_arc` of the straight segment a -> b."""
+    return prove_arc(a, b - a, np.zeros(len(a)), ca, cb, arm, obs, cap, padding, fine, min_bound, max_evals, work)
+
+
+@njit(cache=True)
+def prove_arcs(Q0: np.ndarray, V: np.ndarray, ACC: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float,
+               fine: float, min_bound: float, max_evals: int) -> tuple:
+    """Prove each arc Q0[i] + V[i] t + ACC[i] t^2 / 2, t in [0, 1] (:func:`prove_arc`): ((K,) bool, points)."""
+    work = proof_work(arm, obs, max_evals)
+    ends = Q0 + V + 0.5 * ACC
+    ca, cb = clearances(Q0, arm, obs, cap, padding, fine), clearances(ends, arm, obs, cap, padding, fine)
+    out = np.zeros(len(Q0), dtype=np.bool_)
+    total = 2 * len(Q0)
+    for i in range(len(Q0)):
+        if ca[i].min() <= 0.0 or cb[i].min() <= 0.0:
+            continue
+        ok, evals = prove_arc(Q0[i], V[i], ACC[i], ca[i], cb[i], arm, obs, cap, padding, fine, min_bound, max_evals,
+                              work)
+        out[i] = ok
+        total += evals
+    return out, total
+
+
+@njit(cache=True)
+def prove_segments(A: np.ndarray, B: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float,
+                   fine: float, min_bound: float, max_evals: int) -> tuple:
+    """Prove each segment A[i] -> B[i]: ((K,) bool, points evaluated)."""
+    work = proof_work(arm, obs, max_evals)
+    ca, cb = clearances(A, arm, obs, cap, padding, fine), clearances(B, arm, obs, cap, padding, fine)
+    out = np.zeros(len(A), dtype=np.bool_)
+    total = 2 * len(A)
+    for i in range(len(A)):
+        if ca[i].min() <= 0.0 or cb[i].min() <= 0.0:
+            continue
+        ok, evals = prove_segment(A[i], B[i], ca[i], cb[i], arm, obs, cap, padding, fine, min_bound,
+                                  max_evals, work)
+        out[i] = ok
+        total += evals
+    return out, total
