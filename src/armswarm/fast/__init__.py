@@ -5,7 +5,11 @@
 * :mod:`~armswarm.fast.model`: :class:`FastArm`, a robot's kinematics and bodies as arrays
   (``robot.fast_arm``, built once per robot);
 * :mod:`~armswarm.fast.world`: :class:`FastWorld`, the fast model bound to one scene (``world.fast``);
-* :mod:`~armswarm.fast.kernels`: forward kinematics, clearance lower bounds, segment and arc proofs;
+* :mod:`~armswarm.fast.kernels`: the compiled kernels' names in one place, from
+  :mod:`~armswarm.fast.layout` (the arrays' row layouts), :mod:`~armswarm.fast.kinematics` (forward
+  kinematics), :mod:`~armswarm.fast.distance` (point distances, GJK), :mod:`~armswarm.fast.clearance`
+  (clearance lower bounds) and :mod:`~armswarm.fast.proofs` (segment and arc proofs);
+* :mod:`~armswarm.fast.tip`, :mod:`~armswarm.fast.ik`: the tip's kinematics, compiled local IK;
 * :mod:`~armswarm.fast.planning`: RRT-Connect and shortcutting over proven motions.
 
 Every clearance it reports is a lower bound on the exact geometry's, so whatever it proves free is free
