@@ -17,7 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import clearances_at, context, fk
+from .clearance import clearances_at, context
+from .kinematics import fk
 from .tip import dls_step, rotation_error, tip_jacobian, tip_pose
 
 # status of each seed after solve_batch
@@ -45,6 +46,45 @@ def _measure(q: np.ndarray, J: np.ndarray, tip: np.ndarray, T: np.ndarray, goal_
     for r in range(rows):
         total += res[r] * res[r]
     return math.sqrt(total)
+
+
+@njit(cache=True)
+def _arrivals(Q: np.ndarray, cost: np.ndarray, status: np.ndarray, target: float, check: bool, arm: tuple,
+              obs: tuple, ctx: tuple, need: np.ndarray, padding: float, fine: float, out: np.ndarray) -> bool:
+    """Mark the running seeds at the target ARRIVED, or with ``check`` ARRIVED_FREE where the fast model
+    proves them free; True when one is."""
+    arrived_free = False
+    for k in range(len(Q)):
+        if status[k] == RUNNING and cost[k] <= target:
+            status[k] = ARRIVED
+            if check:
+                fk(Q[k], arm[0], ctx[0])
+                if clearances_at(ctx, arm, obs, need, padding, fine, out):
+                    status[k] = ARRIVED_FREE
+                    arrived_free = True
+    return arrived_free
+
+
+@njit(cache=True)
+def _limited_step(q: np.ndarray, jac: np.ndarray, res: np.ndarray, damping: float, lower: np.ndarray,
+                  upper: np.ndarray, step: np.ndarray, q_try: np.ndarray, masked: np.ndarray,
+                  q_new: np.ndarray) -> None:
+    """The damped least squares step from q into q_new, within the limits: joints a step would push past
+    a limit leave it (the step is solved again without them)."""
+    rows, n = jac.shape
+    dls_step(jac, rows, res, damping, step)
+    blocked = False
+    for j in range(n):
+        q_try[j] = q[j] + step[j]
+        q_new[j] = min(max(q_try[j], lower[j]), upper[j])
+        blocked = blocked or q_new[j] != q_try[j]
+    if blocked:
+        for r in range(rows):
+            for j in range(n):
+                masked[r, j] = 0.0 if q_new[j] != q_try[j] else jac[r, j]
+        dls_step(masked, rows, res, damping, step)
+        for j in range(n):
+            q_new[j] = min(max(q[j] + step[j], lower[j]), upper[j])
 
 
 @njit(cache=True)
@@ -77,16 +117,8 @@ def solve_batch(Q0: np.ndarray, lower: np.ndarray, upper: np.ndarray, goal_p: np
     masked = np.empty((rows, n))
     steps = 0
     for pass_ in range(max_steps + 1):
-        arrived_free = False
-        for k in range(K):  # seeds at the target: checked on the fast model
-            if status[k] == RUNNING and cost[k] <= target:
-                status[k] = ARRIVED
-                if check:
-                    fk(Q[k], J, T)
-                    if clearances_at(ctx, arm, obs, need, padding, fine, out):
-                        status[k] = ARRIVED_FREE
-                        arrived_free = True
-        if arrived_free or pass_ == max_steps:
+        # seeds at the target: checked on the fast model
+        if _arrivals(Q, cost, status, target, check, arm, obs, ctx, need, padding, fine, out) or pass_ == max_steps:
             break
         live = False
         for k in range(K):
@@ -96,19 +128,7 @@ def solve_batch(Q0: np.ndarray, lower: np.ndarray, upper: np.ndarray, goal_p: np
                 status[k] = STUCK
                 continue
             live = True
-            dls_step(jac[k], rows, res[k], damping[k], step)
-            blocked = False
-            for j in range(n):
-                q_try[j] = Q[k, j] + step[j]
-                q_new[j] = min(max(q_try[j], lower[j]), upper[j])
-                blocked = blocked or q_new[j] != q_try[j]
-            if blocked:  # joints stopped by a limit leave the step
-                for r in range(rows):
-                    for j in range(n):
-                        masked[r, j] = 0.0 if q_new[j] != q_try[j] else jac[k, r, j]
-                dls_step(masked, rows, res[k], damping[k], step)
-                for j in range(n):
-                    q_new[j] = min(max(Q[k, j] + step[j], lower[j]), upper[j])
+            _limited_step(Q[k], jac[k], res[k], damping[k], lower, upper, step, q_try, masked, q_new)
             c_new = _measure(q_new, J, tip, T, goal_p, goal_R, weight, rows, jac_new, res_new)
             if c_new < cost[k]:
                 Q[k] = q_new

@@ -22,7 +22,10 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import clearances_at, fk, proof_work, prove_segment, rng_next
+from .clearance import clearances_at
+from .kinematics import fk
+from .proofs import proof_work, prove_segment
+from .rng import rng_next
 from .tip import dls_step, rotation_error, tip_jacobian, tip_pose
 
 # status codes of rrt_connect
@@ -124,25 +127,15 @@ def _branch(nodes: np.ndarray, parent: np.ndarray, i: int) -> np.ndarray:
 
 
 @njit(cache=True)
-def _retreat(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int, root: int, toward: np.ndarray,
-             lower: np.ndarray, upper: np.ndarray, planar: bool, step: float, max_nodes: int, arm: tuple, obs: tuple,
-             cap: float, padding: float, fine: float, min_bound: float, max_evals: int, work: tuple) -> int:
-    """Grow the retreat chains of node ``root`` into its tree (the tip backed out in straight lines of
-    ``step``, orientation held for a spatial arm: along the tool's -z, up, towards the base, towards the
-    tip of ``toward``; each step two damped least squares iterations from the last, kept while it stays
-    on the line, free and proven). Returns the tree's new size."""
-    ctx = work[0]
-    T, J, tip = ctx[0], arm[0], arm[9]
-    nq = len(lower)
-    R0, p0, R, p = np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(3)
-    Jac = np.empty((6, nq))
-    e, dq = np.empty(6), np.empty(nq)
-    cur = np.empty(nq)
-    ccur = np.empty(clear.shape[1])
+def _retreat_directions(root: np.ndarray, toward: np.ndarray, J: np.ndarray, T: np.ndarray, tip: np.ndarray,
+                        R0: np.ndarray, p0: np.ndarray) -> np.ndarray:
+    """The tip's pose at ``root`` into R0, p0, and the four directions it may back out along (rows, not
+    yet normalised): the tool's -z, up, towards the base, towards the tip at ``toward``."""
+    R, p = np.empty((3, 3)), np.empty(3)
     fk(toward, J, T)
     tip_pose(T, tip, R, p)
     other = p.copy()
-    fk(nodes[root], J, T)
+    fk(root, J, T)
     tip_pose(T, tip, R0, p0)
     directions = np.empty((4, 3))
     directions[0, 0], directions[0, 1], directions[0, 2] = -R0[0, 2], -R0[1, 2], -R0[2, 2]
@@ -150,6 +143,51 @@ def _retreat(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int
     directions[2, 0], directions[2, 1], directions[2, 2] = -p0[0], -p0[1], -p0[2]
     for k in range(3):
         directions[3, k] = other[k] - p0[k]
+    return directions
+
+
+@njit(cache=True)
+def _toward(cur: np.ndarray, target: np.ndarray, R0: np.ndarray, lower: np.ndarray, upper: np.ndarray, rows: int,
+            J: np.ndarray, T: np.ndarray, tip: np.ndarray) -> float:
+    """Move ``cur`` (in place) towards the tip at ``target`` with orientation R0 (the first ``rows`` rows
+    of the pose error): damped least squares iterations within the limits. Returns how far from
+    ``target`` the tip ends."""
+    nq = len(cur)
+    R, p = np.empty((3, 3)), np.empty(3)
+    Jac = np.empty((6, nq))
+    e, dq = np.empty(6), np.empty(nq)
+    for _ in range(RETREAT_ITERATIONS):
+        fk(cur, J, T)
+        tip_pose(T, tip, R, p)
+        tip_jacobian(T, J, tip, p, Jac)
+        for r in range(3):
+            e[r] = target[r] - p[r]
+        e[3], e[4], e[5] = rotation_error(R0, R)
+        dls_step(Jac, rows, e, RETREAT_DAMPING, dq)
+        for j in range(nq):
+            cur[j] = min(max(cur[j] + dq[j], lower[j]), upper[j])
+    fk(cur, J, T)
+    tip_pose(T, tip, R, p)
+    off = 0.0
+    for r in range(3):
+        off += (target[r] - p[r]) ** 2
+    return math.sqrt(off)
+
+
+@njit(cache=True)
+def _retreat(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int, root: int, toward: np.ndarray,
+             lower: np.ndarray, upper: np.ndarray, planar: bool, step: float, max_nodes: int, arm: tuple, obs: tuple,
+             cap: float, padding: float, fine: float, min_bound: float, max_evals: int, work: tuple) -> int:
+    """Grow the retreat chains of node ``root`` into its tree (the tip backed out in straight lines of
+    ``step``, orientation held for a spatial arm: along the tool's -z, up, towards the base, towards the
+    tip of ``toward``; each step two damped least squares iterations from the last, kept while it stays
+    on the line, free and proven). Returns the tree's new size."""
+    T, J, tip = work[0][0], arm[0], arm[9]
+    R0, p0 = np.empty((3, 3)), np.empty(3)
+    cur = np.empty(len(lower))
+    ccur = np.empty(clear.shape[1])
+    target = np.empty(3)
+    directions = _retreat_directions(nodes[root], toward, J, T, tip, R0, p0)
     rows = 3 if planar else 6
     used = np.zeros(4, dtype=np.bool_)
     for d in range(4):
@@ -170,22 +208,10 @@ def _retreat(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int
             if size >= max_nodes:
                 return size
             cur[:] = nodes[prev]
-            for _ in range(RETREAT_ITERATIONS):
-                fk(cur, J, T)
-                tip_pose(T, tip, R, p)
-                tip_jacobian(T, J, tip, p, Jac)
-                for r in range(3):
-                    e[r] = p0[r] + k * step * directions[d, r] - p[r]
-                e[3], e[4], e[5] = rotation_error(R0, R)
-                dls_step(Jac, rows, e, RETREAT_DAMPING, dq)
-                for j in range(nq):
-                    cur[j] = min(max(cur[j] + dq[j], lower[j]), upper[j])
-            fk(cur, J, T)
-            tip_pose(T, tip, R, p)
-            off = 0.0
             for r in range(3):
-                off += (p0[r] + k * step * directions[d, r] - p[r]) ** 2
-            if math.sqrt(off) > 0.5 * step or not _clear(cur, arm, obs, cap, padding, fine, work, ccur):
+                target[r] = p0[r] + k * step * directions[d, r]
+            if _toward(cur, target, R0, lower, upper, rows, J, T, tip) > 0.5 * step or \
+                    not _clear(cur, arm, obs, cap, padding, fine, work, ccur):
                 break
             ok, _ = prove_segment(nodes[prev], cur, clear[prev], ccur, arm, obs, cap, padding, fine, min_bound,
                                   max_evals, work)
@@ -195,6 +221,79 @@ def _retreat(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int
             prev = size
             size += 1
     return size
+
+
+@njit(cache=True)
+def _straight_goal(start: np.ndarray, goals: np.ndarray, cstart: np.ndarray, cgoals: np.ndarray,
+                   free_goal: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float, fine: float,
+                   min_bound: float, max_evals: int, work: tuple, stats: np.ndarray) -> int:
+    """The first free goal the straight segment from ``start`` reaches proven, or -1."""
+    for k in range(len(goals)):
+        if free_goal[k]:
+            ok, evals = prove_segment(start, goals[k], cstart, cgoals[k], arm, obs, cap, padding, fine,
+                                      min_bound, max_evals, work)
+            stats[0] += evals
+            if ok:
+                return k
+    return -1
+
+
+@njit(cache=True)
+def _new_trees(start: np.ndarray, cstart: np.ndarray, goals: np.ndarray, cgoals: np.ndarray, free_goal: np.ndarray,
+               max_nodes: int) -> tuple:
+    """The start tree (rooted at ``start``) and the goal tree (a root per free goal), room for
+    ``max_nodes`` nodes and their roots each: (nodes, parents, clearances) as pairs (start tree first), sizes."""
+    nq, ncomp = len(start), len(cstart)
+    cap_nodes = max_nodes + len(goals) + 1
+    nodes = (np.empty((cap_nodes, nq)), np.empty((cap_nodes, nq)))
+    parents = (np.empty(cap_nodes, dtype=np.int64), np.empty(cap_nodes, dtype=np.int64))
+    clears = (np.empty((cap_nodes, ncomp)), np.empty((cap_nodes, ncomp)))
+    sizes = np.zeros(2, dtype=np.int64)
+    nodes[0][0], clears[0][0], parents[0][0] = start, cstart, -1
+    sizes[0] = 1
+    for k in range(len(goals)):
+        if free_goal[k]:
+            s = sizes[1]
+            nodes[1][s], clears[1][s], parents[1][s] = goals[k], cgoals[k], -1
+            sizes[1] = s + 1
+    return nodes, parents, clears, sizes
+
+
+@njit(cache=True)
+def _retreat_roots(nodes: tuple, parents: tuple, clears: tuple, sizes: np.ndarray, start: np.ndarray,
+                   goals: np.ndarray, lower: np.ndarray, upper: np.ndarray, planar: bool, step: float, max_nodes: int,
+                   arm: tuple, obs: tuple, cap: float, padding: float, fine: float, min_bound: float, max_evals: int,
+                   work: tuple) -> None:
+    """Every root of both trees grows its retreat chains (:func:`_retreat`), the start's towards the
+    first goal, the goals' towards the start."""
+    for t in range(2):
+        toward = goals[0] if t == 0 else start
+        for root in range(min(len(goals) + 1, sizes[t])):  # the roots come first
+            if parents[t][root] == -1:
+                sizes[t] = _retreat(nodes[t], parents[t], clears[t], sizes[t], root, toward, lower, upper, planar,
+                                    step, max_nodes, arm, obs, cap, padding, fine, min_bound, max_evals, work)
+
+
+@njit(cache=True)
+def _joined_path(nodes: tuple, parents: tuple, a: int, ia: int, ib: int) -> np.ndarray:
+    """The path start ... goal through the node where the trees joined: node ``ia`` of tree ``a`` and
+    node ``ib`` of the other (the same configuration)."""
+    b = 1 - a
+    side_a = _branch(nodes[a], parents[a], ia)  # new node -> a's root
+    side_b = _branch(nodes[b], parents[b], ib)  # joined node (== new) -> b's root
+    na, nb = len(side_a), len(side_b)
+    path = np.empty((na + nb - 1, nodes[0].shape[1]))
+    if a == 0:  # start ... new, then b's branch after the joined node
+        for r in range(na):
+            path[r] = side_a[na - 1 - r]
+        for r in range(1, nb):
+            path[na - 1 + r] = side_b[r]
+    else:
+        for r in range(nb):
+            path[r] = side_b[nb - 1 - r]
+        for r in range(1, na):
+            path[nb - 1 + r] = side_a[r]
+    return path
 
 
 @njit(cache=True)
@@ -220,39 +319,20 @@ def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: 
     stats[0] += 1 + G
     if not free_goal.any():
         return GOALS_BLOCKED, empty, 0, stats[0]
-    for k in range(G):  # the straight segment first
-        if free_goal[k]:
-            ok, evals = prove_segment(start, goals[k], cstart, cgoals[k], arm, obs, cap, padding, fine,
-                                      min_bound, max_evals, work)
-            stats[0] += evals
-            if ok:
-                path = np.empty((2, nq))
-                path[0], path[1] = start, goals[k]
-                return FOUND, path, 0, stats[0]
-    cap_nodes = max_nodes + G + 1
-    nodes = (np.empty((cap_nodes, nq)), np.empty((cap_nodes, nq)))
-    parents = (np.empty(cap_nodes, dtype=np.int64), np.empty(cap_nodes, dtype=np.int64))
-    clears = (np.empty((cap_nodes, ncomp)), np.empty((cap_nodes, ncomp)))
-    sizes = np.zeros(2, dtype=np.int64)
-    nodes[0][0], clears[0][0], parents[0][0] = start, cstart, -1
-    sizes[0] = 1
-    for k in range(G):
-        if free_goal[k]:
-            s = sizes[1]
-            nodes[1][s], clears[1][s], parents[1][s] = goals[k], cgoals[k], -1
-            sizes[1] = s + 1
+    k = _straight_goal(start, goals, cstart, cgoals, free_goal, arm, obs, cap, padding, fine, min_bound, max_evals,
+                       work, stats)
+    if k >= 0:  # the straight segment first
+        path = np.empty((2, nq))
+        path[0], path[1] = start, goals[k]
+        return FOUND, path, 0, stats[0]
+    nodes, parents, clears, sizes = _new_trees(start, cstart, goals, cgoals, free_goal, max_nodes)
     target = np.empty(nq)
     new = np.empty(nq)
     cnew = np.empty(ncomp)
     for it in range(1, max_iter + 1):
-        if it == RETREAT_AFTER:  # stuck: every root backs its tip out (:func:`_retreat`)
-            for t in range(2):
-                toward = goals[0] if t == 0 else start
-                for root in range(min(G + 1, sizes[t])):  # the roots come first
-                    if parents[t][root] == -1:
-                        sizes[t] = _retreat(nodes[t], parents[t], clears[t], sizes[t], root, toward, lower, upper,
-                                            planar, retreat_step, max_nodes, arm, obs, cap, padding, fine,
-                                            min_bound, max_evals, work)
+        if it == RETREAT_AFTER:  # stuck: every root backs its tip out
+            _retreat_roots(nodes, parents, clears, sizes, start, goals, lower, upper, planar, retreat_step, max_nodes,
+                           arm, obs, cap, padding, fine, min_bound, max_evals, work)
         a = (it + 1) % 2  # the start tree grows first
         b = 1 - a
         for j in range(nq):
@@ -272,21 +352,7 @@ def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: 
                 break
             sizes[b] += 1
             if reached:
-                side_a = _branch(nodes[a], parents[a], ia)  # new node -> a's root
-                side_b = _branch(nodes[b], parents[b], ib)  # joined node (== new) -> b's root
-                na, nb = len(side_a), len(side_b)
-                path = np.empty((na + nb - 1, nq))
-                if a == 0:  # start ... new, then b's branch after the joined node
-                    for r in range(na):
-                        path[r] = side_a[na - 1 - r]
-                    for r in range(1, nb):
-                        path[na - 1 + r] = side_b[r]
-                else:
-                    for r in range(nb):
-                        path[r] = side_b[nb - 1 - r]
-                    for r in range(1, na):
-                        path[nb - 1 + r] = side_a[r]
-                return FOUND, path, it, stats[0]
+                return FOUND, _joined_path(nodes, parents, a, ia, ib), it, stats[0]
     return NOT_FOUND, empty, max_iter, stats[0]
 
 
@@ -316,6 +382,49 @@ def _farthest_visible(path: np.ndarray, C: np.ndarray, arm: tuple, obs: tuple, c
 
 
 @njit(cache=True)
+def _segment_lengths(path: np.ndarray) -> tuple:
+    """(lengths of the path's segments (K - 1,), their sum)."""
+    seg = np.empty(len(path) - 1)
+    total = 0.0
+    for k in range(len(path) - 1):
+        seg[k] = np.sqrt(((path[k + 1] - path[k]) ** 2).sum())
+        total += seg[k]
+    return seg, total
+
+
+@njit(cache=True)
+def _locate(seg: np.ndarray, u: float) -> tuple:
+    """(index, fraction along it) of the segment that holds the point at length ``u`` along a path of
+    segment lengths ``seg``."""
+    i, acc = 0, 0.0
+    while i < len(seg) - 1 and acc + seg[i] < u:
+        acc += seg[i]
+        i += 1
+    t = (u - acc) / seg[i] if seg[i] > 0 else 0.0
+    return i, t
+
+
+@njit(cache=True)
+def _splice(path: np.ndarray, C: np.ndarray, i: int, j: int, pa: np.ndarray, ca: np.ndarray, pb: np.ndarray,
+            cb: np.ndarray) -> tuple:
+    """(path, clearances) with the shortcut pa -> pb (on segments i and j) in place of the waypoints
+    between them, without points that repeat their predecessor (a shortcut from a waypoint itself)."""
+    K, nq, ncomp = len(path), path.shape[1], C.shape[1]
+    n_new = (i + 1) + 2 + (K - j - 1)
+    new_path = np.empty((n_new, nq))
+    new_c = np.empty((n_new, ncomp))
+    new_path[: i + 1], new_c[: i + 1] = path[: i + 1], C[: i + 1]
+    new_path[i + 1], new_c[i + 1] = pa, ca
+    new_path[i + 2], new_c[i + 2] = pb, cb
+    new_path[i + 3:], new_c[i + 3:] = path[j + 1:], C[j + 1:]
+    keep = np.ones(n_new, dtype=np.bool_)
+    for r in range(1, n_new):
+        if np.sqrt(((new_path[r] - new_path[r - 1]) ** 2).sum()) <= 1e-12:
+            keep[r] = False
+    return new_path[keep].copy(), new_c[keep].copy()
+
+
+@njit(cache=True)
 def simplify(path: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs: tuple, cap: float,
              padding: float, fine: float, min_bound: float, max_evals: int) -> tuple:
     """(shorter path, points evaluated): module docstring. Every segment of the result is proven."""
@@ -332,30 +441,16 @@ def simplify(path: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs:
     pa, pb = np.empty(nq), np.empty(nq)
     ca, cb = np.empty(ncomp), np.empty(ncomp)
     for _ in range(attempts):
-        K = len(path)
-        if K < 3:
+        if len(path) < 3:
             break
-        seg = np.empty(K - 1)
-        total = 0.0
-        for k in range(K - 1):
-            seg[k] = np.sqrt(((path[k + 1] - path[k]) ** 2).sum())
-            total += seg[k]
+        seg, total = _segment_lengths(path)
         if total <= 0.0:
             break
         u, v = rng_next(seed) * total, rng_next(seed) * total
         if u > v:
             u, v = v, u
-        # the segments holding u and v
-        i, acc = 0, 0.0
-        while i < K - 2 and acc + seg[i] < u:
-            acc += seg[i]
-            i += 1
-        ti = (u - acc) / seg[i] if seg[i] > 0 else 0.0
-        j, acc2 = 0, 0.0
-        while j < K - 2 and acc2 + seg[j] < v:
-            acc2 += seg[j]
-            j += 1
-        tj = (v - acc2) / seg[j] if seg[j] > 0 else 0.0
+        i, ti = _locate(seg, u)  # the segments holding u and v
+        j, tj = _locate(seg, v)
         if j <= i:
             continue
         for r in range(nq):
@@ -371,20 +466,7 @@ def simplify(path: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs:
         # the pieces path[i] -> pa and pb -> path[j+1] lie on proven segments: only pa -> pb is new
         ok, evals = prove_segment(pa, pb, ca, cb, arm, obs, cap, padding, fine, min_bound, max_evals, work)
         stats[0] += evals
-        if not ok:
-            continue
-        n_new = (i + 1) + 2 + (K - j - 1)
-        new_path = np.empty((n_new, nq))
-        new_c = np.empty((n_new, ncomp))
-        new_path[: i + 1], new_c[: i + 1] = path[: i + 1], C[: i + 1]
-        new_path[i + 1], new_c[i + 1] = pa, ca
-        new_path[i + 2], new_c[i + 2] = pb, cb
-        new_path[i + 3:], new_c[i + 3:] = path[j + 1:], C[j + 1:]
-        # drop points that repeat their predecessor (a shortcut from a waypoint itself)
-        keep = np.ones(n_new, dtype=np.bool_)
-        for r in range(1, n_new):
-            if np.sqrt(((new_path[r] - new_path[r - 1]) ** 2).sum()) <= 1e-12:
-                keep[r] = False
-        path, C = new_path[keep].copy(), new_c[keep].copy()
+        if ok:
+            path, C = _splice(path, C, i, j, pa, ca, pb, cb)
     path, C = _farthest_visible(path, C, arm, obs, cap, padding, fine, min_bound, max_evals, work, stats)
     return path, stats[0]
