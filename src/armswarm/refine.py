@@ -5,6 +5,7 @@
 * :func:`polish`: the same from a collision-free configuration, keeping only steps that stay
   collision-free in the world, so the result is never worse than the start and never colliding
   when the start was free;
+* :func:`solve_batch`: :func:`solve_local` for many seeds at once (compiled on a robot's fast model).
 
 A step is kept only when it lowers the goal cost (Levenberg-Marquardt style damping otherwise). A
 joint stopped by its limit leaves the step (clipping alone would turn the quadratic convergence into
@@ -30,9 +31,6 @@ from .kinematics import is_prismatic
 POLISH_TOL_PER_REACH = 1e-9
 # Two configurations closer than this (rad, joint-space norm) count as one answer.
 DISTINCT_RAD = 1e-3
-# push_out: the clearance it aims for, and the farthest any point of the arm moves in one step,
-# per unit of reach.
-PUSH_CLEARANCE_PER_REACH = 2e-3
 # Levenberg-Marquardt's first damping, per unit of reach (measured: from random seeds on a Panda,
 # 1e-2 converges in 6 steps (median) and most often).
 INITIAL_DAMPING_PER_REACH = 1e-2
@@ -45,7 +43,6 @@ try:  # numpy's batched solve without its Python wrapper (half the cost for smal
 except ImportError:  # pragma: no cover - another numpy layout
     def _solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
         return np.linalg.solve(A, b[..., None])[..., 0]
-PUSH_STEP_PER_REACH = 0.02
 
 
 def goal_errors(robot: Any, goal: Goal, q: np.ndarray) -> tuple[float, float]:
@@ -136,50 +133,26 @@ def solve_batch(robot: Any, goal: Goal, Q: np.ndarray, *, target: float | None =
     lower, upper = robot.lower, robot.upper
     Q = np.minimum(np.maximum(np.array(Q, dtype=float), lower), upper)
     K, n = Q.shape
-    pose, weight = goal.is_pose, goal.rotation_weight
-    rows = 6 if pose else 3
+    rows = 6 if goal.is_pose else 3
     J, residual = np.empty((K, rows, n)), np.empty((K, rows))
     J_new, r_new = np.empty_like(J), np.empty_like(residual)
-    rotations = np.empty((K, 3, 3)) if pose else None
-    pose_jacobian = robot.pose_jacobian
-
-    def measure(X: np.ndarray, which: Any, J_out: np.ndarray, r_out: np.ndarray) -> np.ndarray:
-        """Fill rows ``which`` of J_out, r_out for X; return every row's cost (stale outside ``which``)."""
-        for i in which:
-            rotation, position, tip_jacobian = pose_jacobian(X[i])
-            J_out[i] = tip_jacobian[:rows]
-            r_out[i, :3] = position
-            if pose:
-                rotations[i] = goal.rotation @ rotation.T
-        r_out[which, :3] = goal.position - r_out[which, :3]
-        if pose:
-            J_out[which, 3:] *= weight
-            r_out[which, 3:] = weight * log3_batch(rotations[which])
-        return np.sqrt(np.einsum("ij,ij->i", r_out, r_out))
-
-    cost = measure(Q, np.arange(K), J, residual)
+    rotations = np.empty((K, 3, 3)) if goal.is_pose else None
+    cost = _measure_batch(robot, goal, Q, np.arange(K), J, residual, rotations)
     damping = np.full(K, INITIAL_DAMPING_PER_REACH * robot.reach)
     min_damping, max_damping = BATCH_MIN_DAMPING_PER_REACH * robot.reach, 1e3 * robot.reach
     eye = np.eye(rows)
     done = cost <= target
     if accept is not None and done.any():
-        pick = accept(Q[done])
+        pick = _accepted(accept, Q, done)
         if pick is not None:
-            return Q, cost, int(np.flatnonzero(done)[pick])
+            return Q, cost, pick
     for _ in range(max_steps):
         live = ~done & (damping <= max_damping)
         which = np.flatnonzero(live)
         if not len(which):
             break
-        Q_try = Q + _dls_batch(J, residual, damping, eye)
-        Q_new = np.minimum(np.maximum(Q_try, lower), upper)
-        blocked = Q_new != Q_try
-        redo = np.flatnonzero(blocked.any(axis=1) & live)
-        if len(redo):  # joints stopped by a limit leave the step
-            Jb = J[redo] * ~blocked[redo][:, None, :]
-            Q_new[redo] = np.minimum(np.maximum(Q[redo] + _dls_batch(Jb, residual[redo], damping[redo], eye),
-                                                lower), upper)
-        c_new = measure(Q_new, which, J_new, r_new)
+        Q_new = _limited_steps(Q, J, residual, damping, live, lower, upper, eye)
+        c_new = _measure_batch(robot, goal, Q_new, which, J_new, r_new, rotations)
         better = live & (c_new < cost)
         np.copyto(Q, Q_new, where=better[:, None])
         np.copyto(J, J_new, where=better[:, None, None])
@@ -190,10 +163,51 @@ def solve_batch(robot: Any, goal: Goal, Q: np.ndarray, *, target: float | None =
         if arrived.any():
             done |= arrived
             if accept is not None:
-                pick = accept(Q[arrived])
+                pick = _accepted(accept, Q, arrived)
                 if pick is not None:
-                    return Q, cost, int(np.flatnonzero(arrived)[pick])
+                    return Q, cost, pick
     return Q, cost, None
+
+
+def _measure_batch(robot: Any, goal: Goal, X: np.ndarray, which: np.ndarray, J_out: np.ndarray, r_out: np.ndarray,
+                   rotations: np.ndarray | None) -> np.ndarray:
+    """Fill rows ``which`` of J_out (the goal's Jacobian rows), r_out (its residual) for the configurations
+    X; return every row's cost (stale outside ``which``). ``rotations``: (K, 3, 3) scratch for a pose goal."""
+    pose, rows = goal.is_pose, J_out.shape[1]
+    pose_jacobian = robot.pose_jacobian
+    for i in which:
+        rotation, position, tip_jacobian = pose_jacobian(X[i])
+        J_out[i] = tip_jacobian[:rows]
+        r_out[i, :3] = position
+        if pose:
+            rotations[i] = goal.rotation @ rotation.T
+    r_out[which, :3] = goal.position - r_out[which, :3]
+    if pose:
+        weight = goal.rotation_weight
+        J_out[which, 3:] *= weight
+        r_out[which, 3:] = weight * log3_batch(rotations[which])
+    return np.sqrt(np.einsum("ij,ij->i", r_out, r_out))
+
+
+def _limited_steps(Q: np.ndarray, J: np.ndarray, residual: np.ndarray, damping: np.ndarray, live: np.ndarray,
+                   lower: np.ndarray, upper: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """Every seed's damped least squares step from Q, within the limits: in a ``live`` seed's step, the
+    joints a limit stopped leave it (the step is solved again without them)."""
+    Q_try = Q + _dls_batch(J, residual, damping, eye)
+    Q_new = np.minimum(np.maximum(Q_try, lower), upper)
+    blocked = Q_new != Q_try
+    redo = np.flatnonzero(blocked.any(axis=1) & live)
+    if len(redo):
+        Jb = J[redo] * ~blocked[redo][:, None, :]
+        Q_new[redo] = np.minimum(np.maximum(Q[redo] + _dls_batch(Jb, residual[redo], damping[redo], eye),
+                                            lower), upper)
+    return Q_new
+
+
+def _accepted(accept: Callable[[np.ndarray], int | None], Q: np.ndarray, arrived: np.ndarray) -> int | None:
+    """The row of Q that ``accept`` picks among those that ``arrived`` (a mask), or None."""
+    pick = accept(Q[arrived])
+    return None if pick is None else int(np.flatnonzero(arrived)[pick])
 
 
 def _compiled_lm(robot: Any, goal: Goal, Q: np.ndarray, target: float, max_steps: int, min_damping: float,
