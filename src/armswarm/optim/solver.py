@@ -75,6 +75,26 @@ def _check_stop(max_iter: Any, target: Any) -> tuple[int, float | None]:
     return max_iter, target
 
 
+def _resolve_options(method: str | None, options: SolverOptions | None, option_values: dict[str, Any]
+                     ) -> SolverOptions:
+    """The solver's options: ``options`` (or the defaults of ``method``, PSO-C without one) with
+    ``option_values`` over them; a ``method`` contradicting ``options.method`` is refused."""
+    if options is None:
+        return SolverOptions.from_options({"method": method or "pso-c", **option_values})
+    if method is not None and method != options.method:
+        raise InvalidInputError(f"method {method!r} contradicts options.method {options.method!r}; "
+                                "give one of them")
+    return options.replace(**option_values) if option_values else options
+
+
+def _check_callables(fun: Any, repair: Any) -> None:
+    if not callable(fun):
+        raise InvalidInputError(f"fun must be callable as fun(X) -> costs; got {type(fun).__name__}")
+    if repair is not None and not callable(repair):
+        raise InvalidInputError(f"repair must be None or callable as repair(X, rng) -> X; got "
+                                f"{type(repair).__name__}")
+
+
 def _readonly(a: np.ndarray) -> np.ndarray:
     v = a.view()
     v.flags.writeable = False
@@ -96,19 +116,8 @@ class Solver:
                  seed: int | np.random.Generator | None = None, repair: Repair | None = None,
                  options: SolverOptions | None = None, **option_values: Any):
         t_start = time.perf_counter()
-        if options is None:
-            options = SolverOptions.from_options({"method": method or "pso-c", **option_values})
-        else:
-            if method is not None and method != options.method:
-                raise InvalidInputError(f"method {method!r} contradicts options.method {options.method!r}; "
-                                        "give one of them")
-            if option_values:
-                options = options.replace(**option_values)
-        if not callable(fun):
-            raise InvalidInputError(f"fun must be callable as fun(X) -> costs; got {type(fun).__name__}")
-        if repair is not None and not callable(repair):
-            raise InvalidInputError(f"repair must be None or callable as repair(X, rng) -> X; got "
-                                    f"{type(repair).__name__}")
+        options = _resolve_options(method, options, option_values)
+        _check_callables(fun, repair)
         lo, hi = parse_bounds(bounds)
         method, p, S, k = options.method, options.params, options.pop_size, options.n_elites
         engine_cls = ENGINES[method]
@@ -122,7 +131,7 @@ class Solver:
         self.params: MethodParams = p
         self._fun = fun
         self._repair_fn = repair
-        self._rng = rng = as_generator(seed)
+        self._rng = as_generator(seed)
         self._lo, self._hi, self._init = lo, hi, init
         self._size, self._k = S, k
         self._box = box = BoxBounds(lo, hi, S, options.bounds_mode)
@@ -137,15 +146,24 @@ class Solver:
         # the k best rows, best first: a full argsort is quicker than argpartition for small S
         self._sort_top = S <= 256
         self._kth_top = (0, k - 1) if k > 1 else 0
-        # random numbers are drawn for blocks of generations (fewer, larger rng calls)
-        per_gen = engine.doubles_per_iter + (S if self._select else 0)
+        self._size_blocks(engine.doubles_per_iter + (S if self._select else 0))
+        self._make_rows(S, k, q)
+        self._start(x0a)
+        self._elapsed = time.perf_counter() - t_start
+
+    def _size_blocks(self, per_gen: int) -> None:
+        """Random numbers are drawn for blocks of generations (fewer, larger rng calls), ``per_gen``
+        doubles a generation: at most ``_BLOCK_DOUBLES`` a block."""
         self._block_max = max(1, min(_MAX_BLOCK, _BLOCK_DOUBLES // max(per_gen, 1)))
         # blocks start small and double, so a run that stops after a few iterations (the planner's
         # usual case) does not pay for 64 generations of random numbers it never uses
         self._block = min(_FIRST_BLOCK, self._block_max)
         self._b = self._block_len = 0
         self._perm = None
-        rows = self._rows = np.empty(S, dtype=np.intp)  # see _order; the views below stay valid
+
+    def _make_rows(self, S: int, k: int, q: int) -> None:
+        """The row buffers of a generation (:meth:`_order`) and the views into them (they stay valid)."""
+        rows = self._rows = np.empty(S, dtype=np.intp)
         self._row_shift = 1 - S
         self._rows_head, self._rows_moved = rows[:-1], rows[k:]
         self._rows_injected = rows[:k + q] if k + q else None  # the k elites' rows, then the q special
@@ -153,21 +171,23 @@ class Solver:
         self._f_elites, self._f_moved = self._f_rows[:k], self._f_rows[k:]
         self._free = np.ones(S, dtype=bool)
 
-        X = initial_population(rng, lo, hi, S, init, x0a)
-        if repair is not None:
+    def _start(self, x0a: np.ndarray | None) -> None:
+        """Iteration 0: the initial population (with ``x0a`` first) repaired, evaluated and given to the engine."""
+        rng = self._rng
+        X = initial_population(rng, self._lo, self._hi, self._size, self._init, x0a)
+        if self._repair_fn is not None:
             X = self._repair(X)
-        f = evaluate(fun, X)
-        engine.start(X, f, rng)
+        f = evaluate(self._fun, X)
+        self._engine.start(X, f, rng)
         self._X, self._f = X, f
         i = int(f.argmin())
         self._x_best, self._f_best = X[i].copy(), float(f[i])
         self._iteration = 0
-        self._n_evals = S
+        self._n_evals = self._size
         self._stall = 0
         self._restarted = False
         self._n_restarts = 0
         self._history = [self._f_best]
-        self._elapsed = time.perf_counter() - t_start
 
     # ------------------------------------------------------------------ state
     @property
