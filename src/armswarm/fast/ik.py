@@ -48,7 +48,7 @@ def _measure(q: np.ndarray, J: np.ndarray, tip: np.ndarray, T: np.ndarray, goal_
     return math.sqrt(total)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _arrivals(Q: np.ndarray, cost: np.ndarray, status: np.ndarray, target: float, check: bool, arm: tuple,
               obs: tuple, ctx: tuple, need: np.ndarray, padding: float, fine: float, out: np.ndarray) -> bool:
     """Mark the running seeds at the target ARRIVED, or with ``check`` ARRIVED_FREE where the fast model
@@ -65,7 +65,7 @@ def _arrivals(Q: np.ndarray, cost: np.ndarray, status: np.ndarray, target: float
     return arrived_free
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _limited_step(q: np.ndarray, jac: np.ndarray, res: np.ndarray, damping: float, lower: np.ndarray,
                   upper: np.ndarray, step: np.ndarray, q_try: np.ndarray, masked: np.ndarray,
                   q_new: np.ndarray) -> None:

@@ -126,7 +126,7 @@ def _branch(nodes: np.ndarray, parent: np.ndarray, i: int) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _retreat_directions(root: np.ndarray, toward: np.ndarray, J: np.ndarray, T: np.ndarray, tip: np.ndarray,
                         R0: np.ndarray, p0: np.ndarray) -> np.ndarray:
     """The tip's pose at ``root`` into R0, p0, and the four directions it may back out along (rows, not
@@ -146,7 +146,7 @@ def _retreat_directions(root: np.ndarray, toward: np.ndarray, J: np.ndarray, T: 
     return directions
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _toward(cur: np.ndarray, target: np.ndarray, R0: np.ndarray, lower: np.ndarray, upper: np.ndarray, rows: int,
             J: np.ndarray, T: np.ndarray, tip: np.ndarray) -> float:
     """Move ``cur`` (in place) towards the tip at ``target`` with orientation R0 (the first ``rows`` rows
@@ -223,7 +223,7 @@ def _retreat(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int
     return size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _straight_goal(start: np.ndarray, goals: np.ndarray, cstart: np.ndarray, cgoals: np.ndarray,
                    free_goal: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float, fine: float,
                    min_bound: float, max_evals: int, work: tuple, stats: np.ndarray) -> int:
@@ -259,7 +259,7 @@ def _new_trees(start: np.ndarray, cstart: np.ndarray, goals: np.ndarray, cgoals:
     return nodes, parents, clears, sizes
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _retreat_roots(nodes: tuple, parents: tuple, clears: tuple, sizes: np.ndarray, start: np.ndarray,
                    goals: np.ndarray, lower: np.ndarray, upper: np.ndarray, planar: bool, step: float, max_nodes: int,
                    arm: tuple, obs: tuple, cap: float, padding: float, fine: float, min_bound: float, max_evals: int,
