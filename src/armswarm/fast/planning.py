@@ -238,7 +238,7 @@ def _straight_goal(start: np.ndarray, goals: np.ndarray, cstart: np.ndarray, cgo
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _new_trees(start: np.ndarray, cstart: np.ndarray, goals: np.ndarray, cgoals: np.ndarray, free_goal: np.ndarray,
                max_nodes: int) -> tuple:
     """The start tree (rooted at ``start``) and the goal tree (a root per free goal), room for
@@ -274,7 +274,7 @@ def _retreat_roots(nodes: tuple, parents: tuple, clears: tuple, sizes: np.ndarra
                                     step, max_nodes, arm, obs, cap, padding, fine, min_bound, max_evals, work)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _joined_path(nodes: tuple, parents: tuple, a: int, ia: int, ib: int) -> np.ndarray:
     """The path start ... goal through the node where the trees joined: node ``ia`` of tree ``a`` and
     node ``ib`` of the other (the same configuration)."""
@@ -381,7 +381,7 @@ def _farthest_visible(path: np.ndarray, C: np.ndarray, arm: tuple, obs: tuple, c
     return path[keep].copy(), C[keep].copy()
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _segment_lengths(path: np.ndarray) -> tuple:
     """(lengths of the path's segments (K - 1,), their sum)."""
     seg = np.empty(len(path) - 1)
@@ -392,7 +392,7 @@ def _segment_lengths(path: np.ndarray) -> tuple:
     return seg, total
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _locate(seg: np.ndarray, u: float) -> tuple:
     """(index, fraction along it) of the segment that holds the point at length ``u`` along a path of
     segment lengths ``seg``."""
@@ -404,7 +404,7 @@ def _locate(seg: np.ndarray, u: float) -> tuple:
     return i, t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _splice(path: np.ndarray, C: np.ndarray, i: int, j: int, pa: np.ndarray, ca: np.ndarray, pb: np.ndarray,
             cb: np.ndarray) -> tuple:
     """(path, clearances) with the shortcut pa -> pb (on segments i and j) in place of the waypoints

@@ -27,7 +27,7 @@ def proof_work(arm: tuple, obs: tuple, max_evals: int) -> tuple:
             np.zeros(ncomp), np.empty(nq), np.empty(ncomp))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _arc_bounds(v: np.ndarray, acc: np.ndarray, mrad: np.ndarray, ca: np.ndarray, cb: np.ndarray, bound: np.ndarray,
                 opened: np.ndarray) -> bool:
     """Per component k, how far the arc moves its body at most into ``bound[k]``, and whether its ends'
@@ -44,7 +44,7 @@ def _arc_bounds(v: np.ndarray, acc: np.ndarray, mrad: np.ndarray, ca: np.ndarray
     return any_open
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _midpoint_need(opened: np.ndarray, i: int, C: np.ndarray, r0: int, r1: int, half: float, bound: np.ndarray,
                    cap: float, need: np.ndarray) -> float:
     """What piece i (ends at rows r0, r1 of C, half length ``half``) needs at its midpoint into ``need``:
@@ -60,7 +60,7 @@ def _midpoint_need(opened: np.ndarray, i: int, C: np.ndarray, r0: int, r1: int, 
     return widest
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _queue_halves(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, r: int, tm: float, half: float,
                   bound: np.ndarray, tail: int) -> int:
     """Put the halves of piece i (its midpoint at t = ``tm``, clearances in row r of C) that still have
