@@ -158,3 +158,30 @@ def test_rows_that_keep_a_subset_of_a_plan_name_real_columns(planar5):
             row_columns("success", bad)
     p = aw.plan(planar5, (22, 22), aw.paper_scene(2), seed=0, path=False)
     assert p.pick(("status", "error")) == {"status": p.status, "error": p.error}
+
+
+def _sizes(count_docstrings: bool = False) -> tuple[list[tuple[int, str]], list[tuple[int, str]]]:
+    """(lines, file) of every source file and (lines, file:function) of every function: its body without
+    the docstring, or (``count_docstrings``) every line from ``def`` to its end."""
+    files, functions = [], []
+    for f in sorted(SRC.rglob("*.py")):
+        text = f.read_text()
+        files.append((len(text.splitlines()), str(f.relative_to(SRC))))
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                body = node.body
+                doc = body[0] if body and isinstance(body[0], ast.Expr) and isinstance(
+                    getattr(body[0], "value", None), ast.Constant) and isinstance(body[0].value.value, str) else None
+                skip = 0 if doc is None or count_docstrings else doc.end_lineno - doc.lineno + 1
+                lines = node.end_lineno - node.lineno + 1 - skip
+                functions.append((lines, f"{f.relative_to(SRC)}:{node.name}"))
+    return files, functions
+
+
+def test_no_source_file_over_600_lines_and_at_most_four_functions_over_60():
+    files, functions = _sizes()
+    assert not [f for f in files if f[0] > 600], sorted(f for f in files if f[0] > 600)
+    long = sorted((f for f in functions if f[0] > 60), reverse=True)
+    assert len(long) <= 4, long
+    by_all_lines = [f for f in _sizes(count_docstrings=True)[1] if f[0] > 60]
+    assert len(by_all_lines) <= 4, sorted(by_all_lines, reverse=True)

@@ -180,7 +180,7 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
            trajectory: Trajectory | None, seed: Any, started: float) -> Plan:
     """The :class:`Plan` of a search (and its path, if one was planned), with status and message;
     ``verdict`` is :func:`verify` of ``q``."""
-    goal, result = problem.goal, found.swarm
+    goal = problem.goal
     goal_ok = verdict.ok(problem)
     success = goal_ok and (trajectory is not None or not problem.settings.path)
     error, rotation_error = verdict.error, verdict.rotation_error
@@ -212,19 +212,30 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
         status, message = "max_iter", (f"stopped after {_tried(problem, found)} with {errors} "
                                        f"({_tolerances(problem)})" + (" and in collision" if verdict.collides else "")
                                        + "; try a larger max_iter or time_budget_s, or another method")
+    # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
+    moving, fixed = link_clearances(problem.search, q, verdict.clearance)
+    if problem.geometry_note:
+        message += f"; {problem.geometry_note}"
+    search = _search_report(problem, found, np.array([goal.cost(error, rotation_error)]))
+    return Plan(
+        success=success, status=status, message=message, q=q, error=error, clearance=moving, fixed_clearance=fixed,
+        time_s=time.perf_counter() - started, method=pipeline_name(problem, found), goal=goal.position,
+        tol=goal.tol, start=problem.start, search=search, rotation_error=rotation_error if goal.is_pose else math.nan,
+        goal_rotation=goal.rotation, rot_tol=goal.rot_tol, seed=seed, robot=problem.robot, scene=problem.scene,
+        path_info=path_info, trajectory=trajectory)
+
+
+def _search_report(problem: Problem, found: SearchResult, answer_cost: np.ndarray) -> SearchReport:
+    """What the search did, as the plan reports it; ``answer_cost`` (1,) is the history without a swarm."""
+    result, goal = found.swarm, problem.goal
     if found.q_swarm is not None:
         swarm_error, swarm_rotation_error = goal_errors(problem.robot, goal, found.q_swarm)
         swarm_success = goal.met(swarm_error, swarm_rotation_error) and not problem.exact.in_collision(found.q_swarm)
     else:
         swarm_error, swarm_success = math.nan, False
-    iterations = found.iterations
-    history = np.array([problem.goal.cost(error, rotation_error)]) if result is None else result.history
-    # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
-    moving, fixed = link_clearances(problem.search, q, verdict.clearance)
-    if problem.geometry_note:
-        message += f"; {problem.geometry_note}"
-    search = SearchReport(
-        iterations=iterations, evaluations=found.evaluations, history=history, found_by=found.found_by,
+    return SearchReport(
+        iterations=found.iterations, evaluations=found.evaluations,
+        history=answer_cost if result is None else result.history, found_by=found.found_by,
         local_solves=found.local_solves, polished=found.polished, swarm_q=found.q_swarm,
         swarm_success=bool(swarm_success), swarm_error=swarm_error,
         swarm_time_s=0.0 if result is None else result.time_s,
@@ -232,12 +243,6 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
         swarm_population=None if result is None else result.population,
         swarm_population_cost=None if result is None else result.population_fun,
         swarm_best=found.best_per_iteration)
-    return Plan(
-        success=success, status=status, message=message, q=q, error=error, clearance=moving, fixed_clearance=fixed,
-        time_s=time.perf_counter() - started, method=pipeline_name(problem, found), goal=goal.position,
-        tol=goal.tol, start=problem.start, search=search, rotation_error=rotation_error if goal.is_pose else math.nan,
-        goal_rotation=goal.rotation, rot_tol=goal.rot_tol, seed=seed, robot=problem.robot, scene=problem.scene,
-        path_info=path_info, trajectory=trajectory)
 
 
 def _collides_note(problem: Problem, q: np.ndarray, verdict: Verdict) -> str:

@@ -122,6 +122,21 @@ def _capsule(link: str, end: np.ndarray, radius: float, start: np.ndarray | None
     ]
 
 
+def _dh_joint(i: int, parent: str, xyz: np.ndarray, alpha: float, limits: tuple[float, float],
+              velocity: float) -> list[str]:
+    """The URDF lines of D-H joint ``i`` (about its z axis) from ``parent`` to ``link{i}``."""
+    lo, hi = limits
+    return [
+        f'  <joint name="joint{i}" type="revolute">',
+        f'    <parent link="{parent}"/>',
+        f'    <child link="link{i}"/>',
+        f'    <origin xyz="{_nums(*xyz)}" rpy="{_nums(alpha, 0, 0)}"/>',
+        '    <axis xyz="0 0 1"/>',
+        f'    <limit lower="{_nums(lo)}" upper="{_nums(hi)}" effort="10" velocity="{_nums(velocity)}"/>',
+        '  </joint>',
+    ]
+
+
 def modified_dh_urdf(
     rows: Sequence[tuple[float, float, float]],
     limits: Sequence[tuple[float, float]],
@@ -159,17 +174,7 @@ def modified_dh_urdf(
     parent = "base_link"
     nexts = [*rows[1:], tuple(map(float, flange))]
     for i, ((a, d, alpha), (lo, hi), vel, nxt) in enumerate(zip(rows, limits, velocities, nexts), start=1):
-        xyz = origin(a, d, alpha)
-        out += [
-            f'  <joint name="joint{i}" type="revolute">',
-            f'    <parent link="{parent}"/>',
-            f'    <child link="link{i}"/>',
-            f'    <origin xyz="{_nums(*xyz)}" rpy="{_nums(alpha, 0, 0)}"/>',
-            '    <axis xyz="0 0 1"/>',
-            f'    <limit lower="{_nums(lo)}" upper="{_nums(hi)}" effort="10" velocity="{_nums(vel)}"/>',
-            '  </joint>',
-            f'  <link name="link{i}">',
-        ]
+        out += [*_dh_joint(i, parent, origin(a, d, alpha), alpha, (lo, hi), vel), f'  <link name="link{i}">']
         seg = origin(*nxt)  # the next joint's origin in this link's frame
         if np.linalg.norm(seg) > 1e-9:
             out += _capsule(f"link{i}", seg, link_radius)

@@ -100,26 +100,6 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
     trees = [_Tree(start[None], [motion.in_margin(start)], 1024),
              _Tree(goals, [motion.in_margin(g) for g in goals], 1024)]
     deadline = time.perf_counter() + time_budget_s
-    in_margin, prefix = motion.in_margin, motion.free_prefix
-
-    def extend(tree: _Tree, target: np.ndarray) -> tuple[int, bool]:
-        """One step from the nearest node towards target, as far as it is free: (new node index or -1,
-        reached target). A blocked step still grows the tree up to the last free sample, so a tree
-        rooted in a tight spot (a goal between poles) creeps out of it."""
-        i = tree.nearest(target)
-        near = tree.nodes[i]
-        d = target - near
-        dist = float(np.linalg.norm(d))
-        reached = dist <= step
-        new = target if reached else near + d * (step / dist)
-        close = in_margin(new)
-        free = prefix(near, new, margin=not (close or tree.margin[i]))
-        if len(free) == 0:
-            return -1, False
-        whole = len(free) == motion.samples_between(near, new)
-        if whole:
-            return tree.add(new.copy(), i, close), reached
-        return tree.add(free[-1].copy(), i, in_margin(free[-1])), False
 
     for it in range(1, max_iter + 1):
         if time.perf_counter() > deadline:
@@ -132,12 +112,12 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
             target = b.nodes[int(rng.integers(b.roots)) if b.roots > 1 else 0]
         else:
             target = lo + rng.random(len(lo)) * (hi - lo)
-        ia, _ = extend(a, target)
+        ia, _ = _extend(motion, a, target, step)
         if ia < 0:
             continue
         q_new = a.nodes[ia]
         while True:  # CONNECT: grow the other tree towards q_new until blocked or joined
-            ib, reached = extend(b, q_new)
+            ib, reached = _extend(motion, b, q_new, step)
             if ib < 0:
                 break
             if reached:
@@ -148,6 +128,26 @@ def rrt_connect(motion: MotionChecker, start: np.ndarray, goal: np.ndarray, rng:
                     path = path[::-1]
                 return path, it
     return None, max_iter
+
+
+def _extend(motion: MotionChecker, tree: _Tree, target: np.ndarray, step: float) -> tuple[int, bool]:
+    """One step of at most ``step`` from the nearest node of ``tree`` towards ``target``, as far as it is
+    free: (new node index or -1, reached target). A blocked step still grows the tree up to the last free
+    sample, so a tree rooted in a tight spot (a goal between poles) creeps out of it."""
+    i = tree.nearest(target)
+    near = tree.nodes[i]
+    d = target - near
+    dist = float(np.linalg.norm(d))
+    reached = dist <= step
+    new = target if reached else near + d * (step / dist)
+    close = motion.in_margin(new)
+    free = motion.free_prefix(near, new, margin=not (close or tree.margin[i]))
+    if len(free) == 0:
+        return -1, False
+    whole = len(free) == motion.samples_between(near, new)
+    if whole:
+        return tree.add(new.copy(), i, close), reached
+    return tree.add(free[-1].copy(), i, motion.in_margin(free[-1])), False
 
 
 def _grow_retreat_chains(motion: MotionChecker, tree: _Tree, away_from: np.ndarray) -> None:

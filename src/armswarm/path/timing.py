@@ -53,6 +53,8 @@ LIMIT_CHECK_DT = 1e-4
 # toppra plans within this fraction of the limits: its piecewise-constant acceleration between grid
 # points overshoots by about half a percent (measured), which the headroom absorbs.
 TOPPRA_HEADROOM = 0.98
+# The positions, velocities and accelerations (T, nq) of a timing at times (T,).
+Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
 def toppra_available() -> bool:
@@ -129,7 +131,7 @@ def cleaned(waypoints: np.ndarray, tol: float = REPEAT_TOL) -> np.ndarray:
 
 
 def _stop_at_waypoints(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
-                       ) -> tuple[float, Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+                       ) -> tuple[float, Evaluate]:
     """(duration, evaluate) of the trapezoidal profile per segment, at rest at every waypoint."""
     segments: list[_Segment] = []
     t = 0.0
@@ -199,8 +201,7 @@ def _segment_times(deltas: np.ndarray, velocity: np.ndarray, acceleration: np.nd
 
 
 def _blended(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray, stops: tuple[int, ...] = ()
-             ) -> tuple[float, Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]], np.ndarray,
-                        np.ndarray]:
+             ) -> tuple[float, Evaluate, np.ndarray, np.ndarray]:
     """(duration, evaluate, corner arcs, their waypoints) of linear segments with parabolic blends.
 
     Segment i is crossed at the constant velocity u_i = (w_{i+1} - w_i) / T_i; at waypoint i a blend of
@@ -271,7 +272,7 @@ def _densified(waypoints: np.ndarray, spacing: float) -> np.ndarray:
 
 
 def _toppra(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
-            ) -> tuple[float, Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]] | None:
+            ) -> tuple[float, Evaluate] | None:
     """(duration, evaluate) of toppra's time-optimal motion along a spline through the waypoints, within
     the limits on a dense check (slowed down uniformly where its grid overshoots); None if toppra fails."""
     import toppra
