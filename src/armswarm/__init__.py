@@ -1,5 +1,6 @@
 """armswarm: collision-free goal reaching and trajectory planning for redundant arms with DE and PSO."""
 
+from .attached import Attached, robot_with
 from .errors import (
     ArmswarmError,
     ArmswarmWarning,
@@ -28,6 +29,6 @@ __all__ = [
     "ArmswarmWarning", "OptionIgnoredWarning",
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
     "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "JointGoal", "PlanSettings",
-    "Problem", "build_problem",
+    "Problem", "build_problem", "Attached", "robot_with",
     "Box", "Capsule", "Cylinder", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]

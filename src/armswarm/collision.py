@@ -34,6 +34,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from .attached import allowed_mask, contact_pairs
 from .errors import InvalidInputError, SceneError
 from .robot_loaders import adjacent_joints as adjacent_joints  # re-exported, as the two below
 from .robot_loaders import drop_touching_pairs as drop_touching_pairs
@@ -136,8 +137,8 @@ class ArmModel(Protocol):
 
     def to_pinocchio(self, Q: np.ndarray) -> np.ndarray: ...
 
-    def collision_world(self, obstacles: Any = None, *, self_collision: bool = True,
-                        margin: float = 0.0, padding: float = 0.0) -> CollisionWorld: ...
+    def collision_world(self, obstacles: Any = None, *, self_collision: bool = True, margin: float = 0.0,
+                        padding: float = 0.0, allowed_contacts: Any = ()) -> CollisionWorld: ...
 
 
 def describe_pairs(pairs: Iterable[tuple[str, str]], limit: int | None = None, *, ellipsis: bool = True) -> str:
@@ -169,10 +170,13 @@ class CollisionWorld:
             then the clearance above the padding.
         threads: threads for batched collision checks (``computeCollisionsInParallel``); default
             :func:`default_threads`.
+        allowed_contacts: pairs (robot link or attached object name, obstacle name) that may touch: their
+            (geometry, piece) pairs are left out of every query (``allowed``: (G, P) bool), and the world
+            has no fast model (:mod:`armswarm.attached`).
     """
 
     def __init__(self, robot: ArmModel, scene: Scene, *, self_collision: bool = True, margin: float = 0.0,
-                 padding: float = 0.0, threads: int | None = None):
+                 padding: float = 0.0, threads: int | None = None, allowed_contacts: Any = ()):
         if not (np.isfinite(margin) and margin >= 0):
             raise InvalidInputError(f"margin must be a finite distance >= 0, got {margin!r}")
         if not (np.isfinite(padding) and padding >= 0):
@@ -209,8 +213,11 @@ class CollisionWorld:
         #: the obstacle pieces in the world: (obstacle index in the scene, piece index, coal shape, placement)
         self.pieces = kept
         self.obstacle_of_geom = {self.n_robot_geoms + i: index for i, (index, _, _, _) in enumerate(kept)}
+        self.allowed_contacts = contact_pairs(allowed_contacts)
+        self.allowed = allowed_mask(robot, scene.obstacle_names(), [index for index, _, _, _ in kept],
+                                    self.allowed_contacts)
         self._self_pairs = list(robot.self_pair_indices) if self.self_collision else []
-        self.n_pairs = len(self._self_pairs) + self.n_robot_geoms * len(kept)
+        self.n_pairs = len(self._self_pairs) + int((~self.allowed).sum())
         self._fixed = {k for k, obj in enumerate(robot_geometry.geometryObjects) if obj.parentJoint == 0}
         self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
         self._broadphase: bool | None = None
@@ -233,7 +240,8 @@ class CollisionWorld:
             geometry.addCollisionPair(pin.CollisionPair(a, b))
         for a in range(self.n_robot_geoms):
             for gid in self.obstacle_of_geom:
-                geometry.addCollisionPair(pin.CollisionPair(a, gid))
+                if not self.allowed[a, gid - self.n_robot_geoms]:
+                    geometry.addCollisionPair(pin.CollisionPair(a, gid))
         self._data = self.model.createData()
         self._gdata = pin.GeometryData(geometry)
         # per pair, what clearance() subtracts from its distance: the padding, for moving link-obstacle pairs
@@ -289,6 +297,7 @@ class CollisionWorld:
             outside = np.maximum(np.maximum(boxes[None, :, 0] - world[:, None], world[:, None] - boxes[None, :, 1]),
                                  0.0)
             apart = np.linalg.norm(outside, axis=2) - radius[:, None]
+            apart[self.allowed] = np.inf  # allowed contacts are no pairs
             a, b = np.nonzero(apart < gap)
             out += [(float(apart[i, j]), int(i), int(j)) for i, j in zip(a, b)]
         if self._self_pairs:
@@ -382,8 +391,9 @@ class CollisionWorld:
         """The compiled conservative twin of this world (:class:`armswarm.fast.world.FastWorld`), built
         once on first use and shared by the worlds of the same robot, scene, self-collision and padding
         (the convex-hull robot's included: it has the same fast model); None when the robot has no fast
-        model (``robot.fast_arm``) or the world has a security margin (the fast model has none)."""
-        if self.margin > 0:
+        model (``robot.fast_arm``), the world has a security margin (the fast model has none) or allowed
+        contacts (its kernels check every body against every obstacle)."""
+        if self.margin > 0 or self.allowed_contacts:
             return None
         robot = self.robot.__dict__.get("_exact_robot", self.robot)
         if robot is not self.robot:
@@ -417,12 +427,12 @@ class CollisionWorld:
     def with_margin(self, margin: float) -> CollisionWorld:
         """The same robot and scene with another security ``margin`` (the robot's cached world)."""
         return self.robot.collision_world(self.scene, self_collision=self.self_collision, margin=margin,
-                                          padding=self.padding)
+                                          padding=self.padding, allowed_contacts=self.allowed_contacts)
 
     def with_padding(self, padding: float) -> CollisionWorld:
         """The same robot and scene with another ``padding`` (the robot's cached world)."""
         return self.robot.collision_world(self.scene, self_collision=self.self_collision, margin=self.margin,
-                                          padding=padding)
+                                          padding=padding, allowed_contacts=self.allowed_contacts)
 
     # ----------------------------------------------------------------- checked, batched
     def in_collision(self, Q: Any) -> np.ndarray | bool:

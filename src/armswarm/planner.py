@@ -47,7 +47,7 @@ __all__ = ["Plan", "plan"]
 
 def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = None,
          seed: int | np.random.Generator | None = None, settings: PlanSettings | None = None,
-         **options: Any) -> Plan:
+         attached: Any = (), allowed_contacts: Any = (), **options: Any) -> Plan:
     """Find a collision-free configuration that puts the robot's tip on ``goal`` (and a path to it).
 
     Args:
@@ -62,6 +62,11 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
             clipped to the limits. The path starts here.
         seed: int or ``np.random.Generator``; the same seed gives the same plan.
         settings: a :class:`~armswarm.settings.PlanSettings` to start from (``options`` change it).
+        attached: :class:`~armswarm.Attached` objects the robot carries: they move with their links in
+            every check (search, path, proof, report) and are drawn; ``plan.robot`` carries them.
+        allowed_contacts: pairs (robot link or attached object name, obstacle name) that may touch
+            (fingers and the box they grasp); a plan with any runs on coal alone (no fast model) and
+            its message says so.
         **options: any option of :class:`~armswarm.settings.PlanSettings` (an unknown name raises
             :class:`~armswarm.UnknownChoiceError` listing the valid ones, before anything runs):
 
@@ -114,6 +119,7 @@ def plan(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = 
             never called because no swarm iteration ran.
     """
     started = time.perf_counter()
+    options = dict(options, attached=attached, allowed_contacts=allowed_contacts)
     if isinstance(goal, JointGoal):
         return _plan_to_configuration(robot, goal, obstacles, start, seed, settings, options, started)
     problem = build_problem(robot, goal, obstacles, start=start, settings=settings, **options)

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import checks
+from .attached import contact_pairs, robot_with
 from .collision import CollisionWorld, describe_pairs
 from .errors import InvalidInputError, UnknownChoiceError
 from .goal import Goal
@@ -37,7 +38,8 @@ class Problem:
     """Everything one ``plan()`` call works on (module docstring).
 
     Attributes:
-        robot: the arm as given (its exact geometry verifies the answer).
+        robot: the arm as given, carrying the ``attached`` objects (:func:`~armswarm.attached.robot_with`;
+            its exact geometry verifies the answer).
         scene: the obstacles.
         goal: the tip goal with its tolerances.
         start: (nq,) the start configuration (inside the limits).
@@ -60,6 +62,15 @@ class Problem:
     handover: float
     singularity_band_rad: float
     geometry_note: str = ""
+
+    @property
+    def contact_note(self) -> str:
+        """What the allowed contacts change, for the plan's message ("" without any)."""
+        allowed = self.exact.allowed_contacts
+        if not allowed:
+            return ""
+        return (f"allowed contacts {describe_pairs(sorted(allowed))}: checked on coal alone, without the fast model "
+                "(it cannot leave pairs out), every other pair as always")
 
     @property
     def hands_over(self) -> bool:
@@ -140,14 +151,20 @@ def search_robot(robot: Robot, search_geometry: str) -> Robot:
 
 
 def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, start: Any = None,
-                  settings: PlanSettings | None = None, **options: Any) -> Problem:
+                  settings: PlanSettings | None = None, attached: Any = (), allowed_contacts: Any = (),
+                  **options: Any) -> Problem:
     """The :class:`Problem` of ``plan(robot, goal, obstacles, start=..., **options)``; checks every input.
+
+    ``attached`` (:class:`~armswarm.Attached` objects) makes the robot carry them in every check;
+    ``allowed_contacts`` (pairs (link or object, obstacle)) go into both collision worlds
+    (:mod:`armswarm.attached`). Any planner entry that builds its problem here gets both.
 
     Raises:
         InvalidInputError: bad input (robot, goal, obstacles, start, options); an unknown option
             name raises :class:`~armswarm.UnknownChoiceError` listing the valid ones.
     """
-    robot = as_robot(robot)
+    robot = robot_with(as_robot(robot), attached)
+    allowed = contact_pairs(allowed_contacts)
     settings = PlanSettings.from_options(settings, **options)
     if not robot.reach > 0:
         raise InvalidInputError(f"robot {robot.name!r} cannot move its tip {robot.tip!r} (reach 0: no joint between "
@@ -161,8 +178,10 @@ def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, star
     searcher = search_robot(robot, settings.search_geometry)
     return Problem(
         robot=robot, scene=scene, goal=target, start=parse_start(robot, start), settings=settings,
-        search=searcher.collision_world(scene, self_collision=settings.self_collision, padding=settings.padding),
-        exact=robot.collision_world(scene, self_collision=settings.self_collision, padding=settings.padding),
+        search=searcher.collision_world(scene, self_collision=settings.self_collision, padding=settings.padding,
+                                        allowed_contacts=allowed),
+        exact=robot.collision_world(scene, self_collision=settings.self_collision, padding=settings.padding,
+                                    allowed_contacts=allowed),
         handover=handover_cost(target, robot.reach, settings), singularity_band_rad=math.radians(band),
     )
 

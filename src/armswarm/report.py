@@ -91,8 +91,9 @@ def _coal_link_clearances(world: CollisionWorld, q: np.ndarray, clearance: float
 
     fixed = math.inf
     for k in fixed_ids:
-        for _, _, shape, placement in world.pieces:
-            fixed = min(fixed, distance(objects[k].geometry, objects[k].placement, shape, placement))
+        for j, (_, _, shape, placement) in enumerate(world.pieces):
+            if not world.allowed[k, j]:
+                fixed = min(fixed, distance(objects[k].geometry, objects[k].placement, shape, placement))
     # the moving links set it (or it is NaN): nothing more to measure
     if not clearance >= fixed - FIXED_SLACK_PER_REACH * robot.reach:
         return clearance, fixed
@@ -103,8 +104,9 @@ def _coal_link_clearances(world: CollisionWorld, q: np.ndarray, clearance: float
     for k, obj in enumerate(objects):
         if obj.parentJoint == 0:
             continue
-        for _, _, shape, placement in world.pieces:
-            moving = min(moving, distance(obj.geometry, gdata.oMg[k], shape, placement) - world.padding)
+        for j, (_, _, shape, placement) in enumerate(world.pieces):
+            if not world.allowed[k, j]:
+                moving = min(moving, distance(obj.geometry, gdata.oMg[k], shape, placement) - world.padding)
     if world.self_collision:
         for a, b in robot.self_pair_indices:
             moving = min(moving, distance(objects[a].geometry, gdata.oMg[a], objects[b].geometry, gdata.oMg[b]))
@@ -221,8 +223,8 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
     history = np.array([problem.goal.cost(error, rotation_error)]) if result is None else result.history
     # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
     moving, fixed = link_clearances(problem.search, q, verdict.clearance)
-    if problem.geometry_note:
-        message += f"; {problem.geometry_note}"
+    for note in (problem.geometry_note, problem.contact_note):
+        message += f"; {note}" if note else ""
     search = SearchReport(
         iterations=iterations, evaluations=found.evaluations, history=history, found_by=found.found_by,
         local_solves=found.local_solves, polished=found.polished, swarm_q=found.q_swarm,

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import checks
+from .attached import contact_pairs, robot_with
 from .collision import CollisionWorld
 from .errors import FrameNotFoundError, InvalidInputError, RobotModelError
 from .kinematics import KinematicChain, chain_to, forward, is_prismatic
@@ -37,7 +38,7 @@ from .robot_loaders import (
     self_collision_pairs,
 )
 from .robot_loaders import gripper_fingers as gripper_fingers
-from .scene import ObstacleLike, Scene, as_scene
+from .scene import ObstacleLike, as_scene
 
 _MAX_CACHED_WORLDS = 64
 _HUGE_LIMIT = 1e10  # URDF parsers write +-DBL_MAX for "no limit"
@@ -82,6 +83,8 @@ class Robot:
             ``panda_hand_tcp``, as ``load_robot("panda")`` has them); ``locked_joints={}`` keeps them.
         visual_model: the ``pin.GeometryModel`` drawn for robots made by :meth:`from_pinocchio`
             with one (URDF robots read their ``<visual>`` elements when drawn), else None.
+        attached: the :class:`~armswarm.Attached` objects it carries (their pieces are the last
+            collision geometries; :func:`armswarm.robot_with`), () for a bare robot.
     """
 
     def __init__(
@@ -107,13 +110,14 @@ class Robot:
         self._build(parts_from_urdf(urdf_text, tip=tip, package_dirs=package_dirs, srdf=srdf,
                                     locked_joints=locked_joints, source=source, urdf_path=urdf_path))
 
-    def _build(self, parts: RobotParts, *, hulls_of: Robot | None = None, exact_mesh_links: Sequence[str] = ()
-               ) -> None:
+    def _build(self, parts: RobotParts, *, hulls_of: Robot | None = None, exact_mesh_links: Sequence[str] = (),
+               self_pairs: tuple[list, list] | None = None) -> None:
         """Set every attribute from what a loader read, with empty caches: the one path that builds a robot
-        (``__init__``, :meth:`from_pinocchio` and :attr:`convex_hulls` come here).
+        (``__init__``, :meth:`from_pinocchio`, :attr:`convex_hulls` and :func:`armswarm.attached.robot_with`).
 
         The self-collision pairs are the non-adjacent pairs minus the SRDF's disabled ones (without an
-        SRDF: minus those touching in the reference configuration, listed in ``dropped_self_pairs``).
+        SRDF: minus those touching in the reference configuration, listed in ``dropped_self_pairs``),
+        or ``self_pairs`` (pairs, dropped pairs) when given (a robot carrying objects).
         ``hulls_of``: the robot whose hull robot this is (``parts`` hold the hulls); its self-collision
         pairs, dropped pairs and named states are kept, not computed again.
         """
@@ -132,16 +136,16 @@ class Robot:
         self.tip, self.tip_frame_id = self._pick_tip(parts.tip)
         self.chain = KinematicChain(self.model, self.tip_frame_id, self.lower, self.upper, self.neutral_pin)
         self.base_position, self.reach = self.chain.base_position, self.chain.reach
-        if hulls_of is None:
+        self.attached: tuple = parts.attached
+        if hulls_of is not None:
+            self_pairs = (hulls_of.self_pair_indices, hulls_of.dropped_self_pairs)
+        if self_pairs is None:
             srdf = None if self.srdf_path is None else str(self.srdf_path)
-            self_pairs, self.dropped_self_pairs = self_collision_pairs(self.model, self.collision_model,
-                                                                       self.reference_pin, srdf)
-        else:
-            self_pairs, self.dropped_self_pairs = hulls_of.self_pair_indices, hulls_of.dropped_self_pairs
-        self.self_pair_indices = list(self_pairs)
+            self_pairs = self_collision_pairs(self.model, self.collision_model, self.reference_pin, srdf)
+        self.self_pair_indices, self.dropped_self_pairs = list(self_pairs[0]), list(self_pairs[1])
         names = [g.name for g in self.collision_model.geometryObjects]
-        self.self_collision_pairs = [(names[a], names[b]) for a, b in self_pairs]
-        self._worlds: OrderedDict[tuple[Scene, bool, float, float], CollisionWorld] = OrderedDict()
+        self.self_collision_pairs = [(names[a], names[b]) for a, b in self.self_pair_indices]
+        self._worlds: OrderedDict[tuple, CollisionWorld] = OrderedDict()
         if hulls_of is None:
             reference = np.clip(np.zeros(self.nq), self.lower, self.upper)
             self.named_states = read_named_states(self.srdf_path, self.joint_names, reference)
@@ -520,14 +524,16 @@ class Robot:
 
     # ----------------------------------------------------------------- collision
     def collision_world(self, obstacles: ObstacleLike = None, *, self_collision: bool = True,
-                        margin: float = 0.0, padding: float = 0.0) -> CollisionWorld:
+                        margin: float = 0.0, padding: float = 0.0, allowed_contacts: Any = ()) -> CollisionWorld:
         """This robot bound to ``obstacles``: the :class:`~armswarm.collision.CollisionWorld` that answers
-        every collision query; built once per (scene, self_collision, margin, padding) and cached here."""
-        scene = as_scene(obstacles)
-        key = (scene, bool(self_collision), float(margin), float(padding))
+        every collision query; built once per (scene, self_collision, margin, padding, allowed_contacts)
+        and cached here."""
+        scene, allowed = as_scene(obstacles), contact_pairs(allowed_contacts)
+        key = (scene, bool(self_collision), float(margin), float(padding), allowed)
         world = self._worlds.get(key)
         if world is None:
-            world = CollisionWorld(self, scene, self_collision=self_collision, margin=margin, padding=padding)
+            world = CollisionWorld(self, scene, self_collision=self_collision, margin=margin, padding=padding,
+                                   allowed_contacts=allowed)
             self._worlds[key] = world
             if len(self._worlds) > _MAX_CACHED_WORLDS:
                 self._worlds.popitem(last=False)
@@ -563,17 +569,21 @@ class Robot:
 
 def _rebuild_pinocchio_robot(models: tuple, init_args: dict[str, Any]) -> Robot:
     args = dict(init_args)
-    hulls = args.pop("convex_hulls", False)
-    robot = Robot.from_pinocchio(models, **args)
-    return robot.convex_hulls if hulls else robot
+    hulls, attached = args.pop("convex_hulls", False), args.pop("attached", ())
+    return _rebuilt(Robot.from_pinocchio(models, **args), attached, hulls)
 
 
 def _rebuild_robot(urdf_text: str, init_args: dict[str, Any]) -> Robot:
     args = dict(init_args)
-    hulls = args.pop("convex_hulls", False)
+    hulls, attached = args.pop("convex_hulls", False), args.pop("attached", ())
     if args.get("urdf_path") and not Path(args["urdf_path"]).is_file():
         args["urdf_path"] = None  # another machine: rebuild from the text alone
-    robot = Robot(urdf_text, **args)
+    return _rebuilt(Robot(urdf_text, **args), attached, hulls)
+
+
+def _rebuilt(robot: Robot, attached: tuple, hulls: bool) -> Robot:
+    """``robot`` carrying ``attached`` (its hull robot with ``hulls``): the robot a pickle held."""
+    robot = robot_with(robot, attached)
     return robot.convex_hulls if hulls else robot
 
 

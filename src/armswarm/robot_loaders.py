@@ -43,6 +43,7 @@ class RobotParts:
     urdf_path: Path | None = None
     package_dirs: tuple[str, ...] = ()
     pinocchio_models: tuple | None = None
+    attached: tuple = ()  # armswarm.attached.Attached objects, their pieces last in collision_model
 
 
 def read_urdf_file(path: str | os.PathLike) -> tuple[str, Path]:

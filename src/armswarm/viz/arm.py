@@ -22,6 +22,7 @@ import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
+from ..attached import attached_geometry
 from ..errors import InvalidInputError
 from ..robot import Robot, as_robot
 from .shapes import TriMesh, as_trimesh_geometry, coal_mesh, color_int, load_mesh_file, phong, sphere_mesh, weld
@@ -29,6 +30,7 @@ from .shapes import TriMesh, as_trimesh_geometry, coal_mesh, color_int, load_mes
 LINK_COLOR = 0x4C72B0
 JOINT_COLOR = 0x2B2D42
 TIP_COLOR = 0xF2A900
+ATTACHED_COLOR = 0xDD8452
 # Links thinner than this fraction of the reach are drawn this thick (radius).
 MIN_LINK_RADIUS_PER_REACH = 0.02
 _MESH_SUFFIXES = {".stl", ".obj", ".dae", ".ply", ".off", ".glb", ".gltf"}
@@ -98,7 +100,7 @@ class ArmDrawing:
                 raise InvalidInputError(f"robot {robot.name!r} has no drawable <visual> geometry in its URDF; "
                                         "use visuals=None or False to draw its collision shapes")
         self.source = "visual" if parts else "collision"
-        self.parts: list[Part] = parts if parts else self._collision_parts()
+        self.parts: list[Part] = (parts if parts else self._collision_parts()) + self._attached_parts()
         self.cell = 0.0
         if max_faces is not None:
             self._simplify(int(max_faces))
@@ -120,10 +122,27 @@ class ArmDrawing:
         self.parts = [dataclasses.replace(p, mesh=simpler[i]) if i in simpler else p for i, p in enumerate(self.parts)]
 
     # ------------------------------------------------------------------ parts
+    def _attached_parts(self) -> list[Part]:
+        """The objects the robot carries (``robot.attached``), from their collision shapes, as
+        ``attached_<name>`` parts on their links' joints."""
+        objects = self.robot.collision_model.geometryObjects
+        parts = []
+        for k in attached_geometry(self.robot):
+            go = objects[k]
+            mesh = coal_mesh(go.geometry)
+            if mesh is None:
+                raise InvalidInputError(f"cannot draw attached object {go.name!r} ({type(go.geometry).__name__})")
+            parts.append(Part(_node_name(f"attached_{go.name}"), int(go.parentJoint), go.placement.homogeneous, mesh,
+                              ATTACHED_COLOR))
+        return parts
+
     def _collision_parts(self) -> list[Part]:
         robot, parts = self.robot, []
         radii = []
-        for go in robot.collision_model.geometryObjects:
+        carried = attached_geometry(robot)
+        for k, go in enumerate(robot.collision_model.geometryObjects):
+            if k in carried:  # drawn by _attached_parts
+                continue
             mesh = coal_mesh(go.geometry, self.min_radius)
             if mesh is None:
                 warnings.warn(f"cannot draw collision geometry {go.name!r} ({type(go.geometry).__name__})",
