@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import base64
 import json
+import pickle
 import re
 
 import coal
@@ -117,6 +118,9 @@ def test_the_box_collides_exactly_where_an_independent_model_says(panda, hanging
         assert ("box", "obstacle:ball:0") in world.colliding_pairs(q)
     fast = world.fast
     assert fast is not None and not fast.free(Q[truth]).any()  # the fast model carries the box too
+    copy = pickle.loads(pickle.dumps(carrying))  # to worker processes and back: still carrying it
+    assert copy.attached == (attached,)
+    np.testing.assert_array_equal(copy.collision_world([ball], self_collision=False).in_collision(Q), truth)
 
 
 def test_a_plan_carrying_the_box_avoids_a_low_shelf_the_bare_arm_passes(panda, hanging):

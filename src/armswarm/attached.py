@@ -246,6 +246,8 @@ def allowed_mask(robot: Any, obstacle_names: Sequence[str], piece_obstacles: Seq
         InvalidInputError: a pair whose first name is not a link with collision geometry or an
             attached object of ``robot``, or whose second is not an obstacle of the scene.
     """
+    if not allowed:
+        return np.zeros((robot.collision_model.ngeoms, len(piece_obstacles)), dtype=bool)
     names = contact_names(robot)
     mask = np.zeros((len(names), len(piece_obstacles)), dtype=bool)
     robot_side, obstacles = list(dict.fromkeys(names)), set(obstacle_names)
@@ -253,8 +255,8 @@ def allowed_mask(robot: Any, obstacle_names: Sequence[str], piece_obstacles: Seq
         if a not in robot_side:
             raise InvalidInputError(
                 f"allowed contact ({a!r}, {b!r}): {a!r} is not a link with collision geometry or an attached object "
-                f"of {robot.name!r}; pairs are (robot link or attached object, obstacle), those of the robot: "
-                f"{', '.join(robot_side)}")
+                f"of {getattr(robot, 'name', 'the robot')!r}; pairs are (robot link or attached object, obstacle), "
+                f"those of the robot: {', '.join(robot_side)}")
         if b not in obstacles:
             raise InvalidInputError(f"allowed contact ({a!r}, {b!r}): {b!r} is not an obstacle of the scene; its "
                                     f"obstacles: {', '.join(obstacle_names) or 'none'}")

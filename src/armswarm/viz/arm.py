@@ -3,9 +3,10 @@
 An :class:`ArmDrawing` holds the robot's visual meshes (the URDF's ``<visual>`` elements, read with
 Pinocchio and loaded with trimesh) when it has them, else its collision shapes; capsules and
 cylinders thinner than 2 % of the reach (the paper's radius-0 links) get that thickness, and each
-joint of the chain gets a sphere. Every part is fixed to one Pinocchio joint with a constant
-placement, so a pose of the whole arm is one transform per joint (world frame, robot units) and an
-animation is one track per joint.
+joint of the chain gets a sphere; the objects it carries (``robot.attached``) are drawn from their
+collision shapes, in their own colour, on their links. Every part is fixed to one Pinocchio joint
+with a constant placement, so a pose of the whole arm is one transform per joint (world frame, robot
+units) and an animation is one track per joint.
 """
 
 from __future__ import annotations
