@@ -1,5 +1,6 @@
 """armswarm: collision-free goal reaching and trajectory planning for redundant arms with DE and PSO."""
 
+from .attached import Attached, robot_with
 from .cartesian import CartesianPlan, plan_cartesian
 from .control import ComputedTorque, Controller
 from .errors import (
@@ -31,7 +32,7 @@ __all__ = [
     "ArmswarmWarning", "OptionIgnoredWarning",
     "Robot", "load_robot", "robot_path", "bundled_robots", "robot_names", "robot_catalogue",
     "minimize", "OptimizeResult", "plan", "solve_many", "ManySolutions", "Plan", "JointGoal", "PlanSettings",
-    "plan_cartesian", "CartesianPlan",
+    "plan_cartesian", "CartesianPlan", "Attached", "robot_with",
     "Problem", "build_problem", "simulate", "Execution", "ComputedTorque", "Controller",
     "Box", "Capsule", "Cylinder", "Mesh", "Obstacle", "Prism", "Scene", "Sphere", "paper_scene", "load_scene",
 ]

@@ -91,8 +91,9 @@ def _coal_link_clearances(world: CollisionWorld, q: np.ndarray, clearance: float
 
     fixed = math.inf
     for k in fixed_ids:
-        for _, _, shape, placement in world.pieces:
-            fixed = min(fixed, distance(objects[k].geometry, objects[k].placement, shape, placement))
+        for j, (_, _, shape, placement) in enumerate(world.pieces):
+            if not world.allowed[k, j]:
+                fixed = min(fixed, distance(objects[k].geometry, objects[k].placement, shape, placement))
     # the moving links set it (or it is NaN): nothing more to measure
     if not clearance >= fixed - FIXED_SLACK_PER_REACH * robot.reach:
         return clearance, fixed
@@ -103,8 +104,9 @@ def _coal_link_clearances(world: CollisionWorld, q: np.ndarray, clearance: float
     for k, obj in enumerate(objects):
         if obj.parentJoint == 0:
             continue
-        for _, _, shape, placement in world.pieces:
-            moving = min(moving, distance(obj.geometry, gdata.oMg[k], shape, placement) - world.padding)
+        for j, (_, _, shape, placement) in enumerate(world.pieces):
+            if not world.allowed[k, j]:
+                moving = min(moving, distance(obj.geometry, gdata.oMg[k], shape, placement) - world.padding)
     if world.self_collision:
         for a, b in robot.self_pair_indices:
             moving = min(moving, distance(objects[a].geometry, gdata.oMg[a], objects[b].geometry, gdata.oMg[b]))
@@ -214,8 +216,8 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
                                        + "; try a larger max_iter or time_budget_s, or another method")
     # exact mesh distances cost milliseconds; the search geometry's distance is a lower bound of it
     moving, fixed = link_clearances(problem.search, q, verdict.clearance)
-    if problem.geometry_note:
-        message += f"; {problem.geometry_note}"
+    for note in (problem.geometry_note, problem.contact_note):
+        message += f"; {note}" if note else ""
     search = _search_report(problem, found, np.array([goal.cost(error, rotation_error)]))
     return Plan(
         success=success, status=status, message=message, q=q, error=error, clearance=moving, fixed_clearance=fixed,
