@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import umsgpack
+from independent_panda import Independent, coal_obstacles
 
 import armswarm as aw
 
@@ -25,58 +26,6 @@ def _pose(z: float) -> np.ndarray:
     T = np.eye(4)
     T[2, 3] = z
     return T
-
-
-class Independent:
-    """The Panda (fingers locked at 0) from its URDF, and objects given as (coal shape, link, 4x4 pose)."""
-
-    def __init__(self, robot: aw.Robot, objects=()):
-        model = pin.buildModelFromUrdf(str(robot.urdf_path))
-        geometry = pin.buildGeomFromUrdf(model, str(robot.urdf_path), pin.COLLISION,
-                                         package_dirs=list(robot.package_dirs))
-        locked = [model.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
-        self.model, (self.geometry,) = pin.buildReducedModel(model, [geometry], locked, pin.neutral(model))
-        self.data = self.model.createData()
-        self.objects = list(objects)
-
-    def placed(self, q: np.ndarray) -> list[tuple[str, object, coal.Transform3s]]:
-        """(link or object name, shape, world transform) of every robot geometry and object at ``q``."""
-        pin.forwardKinematics(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        out = []
-        for obj in self.geometry.geometryObjects:
-            M = self.data.oMi[obj.parentJoint] * obj.placement
-            out.append((self.model.frames[obj.parentFrame].name, obj.geometry, coal.Transform3s(M.rotation, M.translation)))
-        for name, shape, link, T in self.objects:
-            M = self.data.oMf[self.model.getFrameId(link)] * pin.SE3(T)
-            out.append((name, shape, coal.Transform3s(M.rotation, M.translation)))
-        return out
-
-    def touching(self, q: np.ndarray, obstacles: dict[str, tuple[object, coal.Transform3s]]) -> set[tuple[str, str]]:
-        """(link or object, obstacle) pairs in contact at ``q``."""
-        out = set()
-        for name, shape, M in self.placed(q):
-            for ob, (ob_shape, ob_M) in obstacles.items():
-                if coal.collide(shape, M, ob_shape, ob_M, coal.CollisionRequest(), coal.CollisionResult()):
-                    out.add((name, ob))
-        return out
-
-    def object_touches(self, q: np.ndarray, name: str) -> set[str]:
-        """The links that object ``name`` touches at ``q``."""
-        placed = self.placed(q)
-        _, shape, M = next(p for p in placed if p[0] == name)
-        return {link for link, s, N in placed if link != name
-                and coal.collide(shape, M, s, N, coal.CollisionRequest(), coal.CollisionResult())}
-
-
-def _coal_obstacles(obstacles) -> dict[str, tuple[object, coal.Transform3s]]:
-    out = {}
-    for ob in obstacles:
-        if isinstance(ob, aw.Sphere):
-            out[ob.name] = (coal.Sphere(ob.radius), coal.Transform3s(np.eye(3), np.array(ob.center)))
-        else:
-            out[ob.name] = (coal.Box(*ob.size), coal.Transform3s(np.array(ob.rotation), np.array(ob.center)))
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +50,7 @@ def test_the_box_collides_exactly_where_an_independent_model_says(panda, hanging
     carrying = aw.robot_with(panda, [attached])
     assert aw.robot_with(panda, [attached]) is carrying  # built once
     ball = aw.Sphere(radius=0.08, center=(0.3, 0.0, 0.2), name="ball")  # below the hand of the default state
-    obstacles = _coal_obstacles([ball])
+    obstacles = coal_obstacles([ball])
     rng = np.random.default_rng(3)
     near = panda.named_states["default"] + rng.uniform(-0.4, 0.4, size=(200, panda.nq))
     Q = np.vstack([np.clip(near, panda.lower, panda.upper), rng.uniform(panda.lower, panda.upper, size=(200, panda.nq))])
@@ -129,7 +78,7 @@ def test_a_plan_carrying_the_box_avoids_a_low_shelf_the_bare_arm_passes(panda, h
     goal = start.copy()
     goal[0] += 1.2  # the tool swings round at the same height, 49 cm above the floor
     shelf = aw.Box(size=(0.2, 0.2, 0.06), center=(0.307 * np.cos(0.6), 0.307 * np.sin(0.6), 0.37), name="shelf")
-    obstacles = _coal_obstacles([shelf])
+    obstacles = coal_obstacles([shelf])
     bare = aw.plan(panda, aw.JointGoal(goal), [shelf], start=start, seed=1)
     assert bare.success and len(bare.path) == 2  # the bare arm passes above the shelf in a straight line
     line = start + np.linspace(0, 1, 200)[:, None] * (goal - start)
@@ -182,8 +131,8 @@ def finger_scene(panda):
 
 def test_allowed_contacts_let_a_finger_touch_a_named_obstacle_and_nothing_else(panda, finger_scene):
     q, independent, target, other = finger_scene
-    assert independent.touching(q, _coal_obstacles([target])) == {("panda_leftfinger", "target")}
-    assert ("panda_leftfinger", "other") in independent.touching(q, _coal_obstacles([other]))
+    assert independent.touching(q, coal_obstacles([target])) == {("panda_leftfinger", "target")}
+    assert ("panda_leftfinger", "other") in independent.touching(q, coal_obstacles([other]))
     Q = np.repeat(q[None], 8, axis=0)  # a batch: the broad phase must leave the pair out too
     allowed = [("panda_leftfinger", "target")]
     assert panda.in_collision(q, [target])
@@ -206,7 +155,7 @@ def test_a_plan_with_allowed_contacts_runs_on_coal_and_says_so(panda, finger_sce
     assert plan.success, plan.message
     assert "allowed contacts panda_leftfinger with target" in plan.message and "fast model" in plan.message
     assert not plan.path_info.fast
-    obstacles = _coal_obstacles([target])
+    obstacles = coal_obstacles([target])
     for k in range(len(plan.path) - 1):
         for s in np.linspace(0, 1, 50):
             assert independent.touching(plan.path[k] + s * (plan.path[k + 1] - plan.path[k]), obstacles) \

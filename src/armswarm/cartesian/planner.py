@@ -60,7 +60,7 @@ def default_deviation(reach: float) -> float:
 
 def plan_cartesian(robot: Robot, poses: Any, obstacles: ObstacleLike = (), *, start: Any = None,
                    max_deviation: float | None = None, max_rotation_deviation: float | None = None,
-                   **options: Any) -> CartesianPlan:
+                   attached: Any = (), allowed_contacts: Any = (), **options: Any) -> CartesianPlan:
     """Move the tool (``robot.tip``) along straight segments from its pose at ``start`` through ``poses``.
 
     The position moves linearly and the orientation turns by slerp along each segment. Every joint
@@ -80,6 +80,9 @@ def plan_cartesian(robot: Robot, poses: Any, obstacles: ObstacleLike = (), *, st
             an arm in metres. An arm whose reach exceeds 10 units is taken to be in another unit and
             gets ``reach / 1000`` (:func:`default_deviation`).
         max_rotation_deviation: how far the orientation may leave the slerp (rad, default 0.01).
+        attached, allowed_contacts: objects the robot carries and pairs that may touch, as in
+            :func:`armswarm.plan` (:mod:`armswarm.attached`): the carried objects move with their links in
+            every check, and ``plan.robot`` carries them.
         **options: ``padding``, ``self_collision``, ``search_geometry``, ``velocity_scale``,
             ``acceleration_scale`` as in :func:`armswarm.plan`, and ``timing``: ``"auto"`` / ``"blend"``
             (blended corners, each checked) or ``"stop"`` (at rest at every waypoint). toppra's spline
@@ -103,7 +106,8 @@ def plan_cartesian(robot: Robot, poses: Any, obstacles: ObstacleLike = (), *, st
         checks.positive(max_rotation_deviation, "max_rotation_deviation", "angle (rad)")
     q0 = parse_start(arm, start)
     line = parse_line(poses, arm.fk_pose(q0), arm.reach, arm.reach / (2 * math.pi))
-    problem = build_problem(arm, line.poses[-1], obstacles, start=q0, settings=settings)
+    problem = build_problem(arm, line.poses[-1], obstacles, start=q0, settings=settings, attached=attached,
+                            allowed_contacts=allowed_contacts)
     check_start_free(problem)
     problem = exact_where_hulls_block(problem, {"start": problem.start})
     followed = follow_line(arm, line, problem.start, tol, rot_tol)
@@ -123,13 +127,15 @@ def plan_cartesian(robot: Robot, poses: Any, obstacles: ObstacleLike = (), *, st
                    f"{rot_tol:g} rad: {len(path)} waypoints, every joint segment proven collision-free")
     else:
         message = f"followed {100 * fraction:.1f}% of the line: {reason}"
+    for note in (problem.geometry_note, problem.contact_note):
+        message += f"; {note}" if note else ""
     return CartesianPlan(
         success=success, status=status, message=message, reason="" if success else reason, fraction=fraction,
         segment=min(int(math.floor(s[-1])), line.n - 1), line_parameter=float(s[-1]), path=path, path_s=s,
         trajectory=trajectory, deviation=deviation, rotation_deviation=rotation_deviation, max_deviation=tol,
         max_rotation_deviation=rot_tol, poses=line.poses, start=problem.start,
         clearance=float(np.min(problem.search.clearance(path))), time_s=time.perf_counter() - started,
-        robot=arm, scene=problem.scene)
+        robot=problem.robot, scene=problem.scene)
 
 
 def _settings(options: dict[str, Any]) -> PlanSettings:

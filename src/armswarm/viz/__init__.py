@@ -3,7 +3,8 @@
 - :class:`Recorder`: build a scene (robots, obstacles, goal, configurations, keyframes) and write
   one self-contained ``.html`` page that plays in any browser, offline.
 - :func:`save_plan_html`: a :class:`~armswarm.Plan` as such a page (what ``Plan.save_html`` calls);
-  :func:`save_execution_html`: planned and executed motion together (``Execution.save_html``).
+  :func:`save_execution_html`: planned and executed motion together (``Execution.save_html``);
+  :func:`save_task_html`: a manipulation task's phases in one page, the objects it moves with them.
 - :class:`RecorderVisualizer`: a ``meshcat.Visualizer`` whose window records commands
   (:class:`RecordingWindow`), for code written against meshcat or Pinocchio's ``MeshcatVisualizer``.
 - :func:`screenshot_html`: a PNG of a page, in headless Chromium (needs playwright and a Chromium).
@@ -29,6 +30,7 @@ from .plan_html import (  # noqa: E402
     trajectory_source,
 )
 from .recorder import Recorder  # noqa: E402
+from .task_html import TaskPhase, save_task_html, task_recorder  # noqa: E402
 from .window import RecorderVisualizer, RecordingWindow, SetCamTarget  # noqa: E402
 
 
@@ -40,7 +42,8 @@ def screenshot_html(*args, **kwargs):
 
 
 __all__ = [
-    "Recorder", "save_plan_html", "save_execution_html", "plan_recorder", "trajectory_of", "trajectory_source",
+    "Recorder", "save_plan_html", "save_execution_html", "TaskPhase", "save_task_html", "task_recorder",
+    "plan_recorder", "trajectory_of", "trajectory_source",
     "RecorderVisualizer", "RecordingWindow", "SetCamTarget", "ArmDrawing", "CameraView", "frame_box",
     "screenshot_html",
 ]
