@@ -207,3 +207,17 @@ def test_the_page_draws_the_attached_object_on_its_link(panda, hanging, tmp_path
     placed = [c for c in commands if c["type"] == "set_transform" and c["path"].endswith(node)]
     expected = panda.model.frames[panda.model.getFrameId("panda_hand")].placement.homogeneous @ _pose(HANGING["z"])
     np.testing.assert_allclose(np.array(placed[0]["matrix"]).reshape(4, 4).T, expected, atol=1e-9)
+
+
+def test_a_robot_keeps_its_last_few_carrying_variants_only():
+    from armswarm.attached import CARRYING_CACHE
+
+    panda = aw.load_robot("panda-lite")
+    sizes = [0.01 + 0.001 * k for k in range(CARRYING_CACHE + 3)]
+    def ball(r):
+        return aw.Attached(aw.Sphere(r, name="ball"), "flange", touch_links=["link7"])
+
+    variants = [aw.robot_with(panda, [ball(r)]) for r in sizes]
+    assert len(panda.__dict__["_carrying"]) == CARRYING_CACHE
+    again = aw.robot_with(panda, [ball(sizes[-1])])
+    assert again is variants[-1] and again.attached[0].shape.radius == sizes[-1]

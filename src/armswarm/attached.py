@@ -36,6 +36,9 @@ Mat4 = tuple[tuple[float, float, float, float], ...]
 _IDENTITY4: Mat4 = tuple(tuple(float(x) for x in row) for row in np.eye(4))
 
 
+# How many robot variants (one per set of carried objects) a robot keeps built.
+CARRYING_CACHE = 8
+
 def _pose(value: Any) -> Mat4:
     """``value`` (None, a 4x4 rigid transform or a ``pin.SE3``) as a 4x4 tuple."""
     if value is None:
@@ -132,9 +135,10 @@ def contact_names(robot: Any) -> list[str]:
 def robot_with(robot: Any, attached: Any = ()) -> Any:
     """``robot`` carrying the ``attached`` objects (module docstring); ``robot`` itself for none.
 
-    Built once per (robot, objects) and cached on ``robot``, so that its hulls, fast model and
-    collision worlds are built once too. A hull robot (``convex_hulls``) gives the hull robot of its
-    robot's variant; a robot that already carries objects carries these as well.
+    Built once per (robot, objects) and cached on ``robot`` (the :data:`CARRYING_CACHE` most recent), so
+    that its hulls, fast model and collision worlds are built once too. A hull robot (``convex_hulls``)
+    gives the hull robot of its robot's variant; a robot that already carries objects carries these as
+    well.
 
     Raises:
         InvalidInputError: a link or touch link that is not one of the robot's (the message lists
@@ -148,9 +152,10 @@ def robot_with(robot: Any, attached: Any = ()) -> Any:
     if exact is not None:
         return robot_with(exact, items).convex_hulls
     cache = robot.__dict__.setdefault("_carrying", {})
-    variant = cache.get(items)
-    if variant is None:
-        variant = cache[items] = _carrying(robot, items)
+    variant = cache.pop(items, None) or _carrying(robot, items)
+    cache[items] = variant  # the most recent last: a program with ever new grasps keeps the last few only
+    while len(cache) > CARRYING_CACHE:
+        del cache[next(iter(cache))]
     return variant
 
 
