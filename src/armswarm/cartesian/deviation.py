@@ -69,15 +69,23 @@ def samples_bound(robot: Any, line: ToolLine, Q: np.ndarray, s: np.ndarray, step
     return float(worst_p.max()), float(worst_r.max())
 
 
+def _samples_needed(robot: Any, line: ToolLine, joint_travel: np.ndarray, sa: float, sb: float, tol: float,
+                    rot_tol: float) -> int:
+    """How many samples keep the spacing's share of the bounds within ``SAMPLE_SHARE`` of ``tol`` and ``rot_tol``,
+    for a motion of at most ``joint_travel`` (nq,) per joint whose ends command line parameters sa, sb."""
+    radii, turning = tip_rates(robot)
+    turn = float(joint_travel @ turning + line.rotation_travel(np.array([sa]), np.array([sb]))[0])
+    return max(1, math.ceil(float(joint_travel @ radii) / (SAMPLE_SHARE * tol)),
+               math.ceil(turn / (SAMPLE_SHARE * rot_tol)))
+
+
 def segment_bound(robot: Any, line: ToolLine, qa: np.ndarray, qb: np.ndarray, sa: float, sb: float,
                   tol: float, rot_tol: float) -> tuple[float, float]:
     """(position, rotation) bounds of the tool's deviation on the straight joint segment qa -> qb, whose ends
     command the line parameters sa, sb (one segment of the line), sampled so that the samples' spacing adds at
     most ``SAMPLE_SHARE / 2`` of ``tol`` and ``rot_tol``; (inf, inf) when that takes over :data:`MAX_SAMPLES`."""
     dq = np.abs(qb - qa)
-    radii, turning = tip_rates(robot)
-    turn = float(dq @ turning + line.rotation_travel(np.array([sa]), np.array([sb]))[0])
-    n = max(1, math.ceil(float(dq @ radii) / (SAMPLE_SHARE * tol)), math.ceil(turn / (SAMPLE_SHARE * rot_tol)))
+    n = _samples_needed(robot, line, dq, sa, sb, tol, rot_tol)
     if n > MAX_SAMPLES:
         return math.inf, math.inf
     f = np.linspace(0.0, 1.0, n + 1)
@@ -95,9 +103,7 @@ def arc_bound(robot: Any, line: ToolLine, arc: np.ndarray, sa: float, sb: float,
     of x. (inf, inf) when the arc needs more than :data:`MAX_SAMPLES` samples."""
     a0, a1, a2 = arc
     rate = np.abs(a1) + np.abs(a2)
-    radii, turning = tip_rates(robot)
-    turn = float(rate @ turning + line.rotation_travel(np.array([sa]), np.array([sb]))[0])
-    n = max(1, math.ceil(float(rate @ radii) / (SAMPLE_SHARE * tol)), math.ceil(turn / (SAMPLE_SHARE * rot_tol)))
+    n = _samples_needed(robot, line, rate, sa, sb, tol, rot_tol)
     if n > MAX_SAMPLES:
         return math.inf, math.inf
     x = np.linspace(0.0, 1.0, n + 1)
