@@ -221,3 +221,15 @@ def test_a_robot_keeps_its_last_few_carrying_variants_only():
     assert len(panda.__dict__["_carrying"]) == CARRYING_CACHE
     again = aw.robot_with(panda, [ball(sizes[-1])])
     assert again is variants[-1] and again.attached[0].shape.radius == sizes[-1]
+
+
+def test_carrying_needs_self_collision_and_contacts_must_be_pairs():
+    panda = aw.load_robot("panda-lite")
+    ball = aw.Attached(aw.Sphere(0.02, name="ball"), "flange", touch_links=["link7"])
+    start = panda.clip(np.zeros(panda.nq))
+    with pytest.raises(aw.InvalidInputError, match="self_collision=False with attached objects"):
+        aw.plan(panda, aw.JointGoal(start), [], start=start, attached=[ball], self_collision=False)
+    wall = aw.Box(size=(0.1, 0.1, 0.1), center=(2, 0, 0), name="wall")
+    with pytest.raises(aw.InvalidInputError, match="allowed_contacts must be pairs"):
+        aw.plan(panda, aw.JointGoal(start), [wall], start=start, attached=[ball],
+                allowed_contacts=frozenset({("ball", "wall", "x")}))

@@ -123,3 +123,13 @@ def test_a_lift_without_its_allowed_contact_is_refused_naming_the_pair(task, exa
     with pytest.raises(aw.InvalidInputError, match="box with obstacle:table"):
         aw.plan_cartesian(task.robot, [lift.motion.poses[-1]], task.fixed, start=lift.motion.path[0],
                           attached=[lift.holding])
+
+
+def test_executing_a_phase_leaves_its_allowed_contact_out_and_says_the_box_has_no_mass(task):
+    lift = task.phases[2].motion
+    with pytest.warns(aw.ArmswarmWarning, match="no mass"):
+        executed = lift.simulate(clearance_every=25)
+    assert executed.completed and not executed.touched and executed.max_tip_error < 1e-3
+    with pytest.warns(aw.ArmswarmWarning):
+        blind = aw.simulate(lift.robot, lift.trajectory, lift.scene, clearance_every=25)
+    assert blind.touched and blind.first_contact_s == 0.0  # the box stands on the table at the start

@@ -73,7 +73,8 @@ def test_the_settings_value_loads_no_pinocchio_no_planner_and_no_robot():
 
 def test_every_bundled_planner_is_registered_with_its_function():
     assert "armswarm" in PLANNERS and PLANNERS["armswarm"].fast_model_first and PLANNERS["armswarm"].iterations
-    assert {f"ompl:{name}" for name in aw.path.ompl_backend.PLANNERS} <= set(PLANNERS)
+    assert {f"ompl:{name}" for name in aw.choices.OMPL_PLANNERS} <= set(PLANNERS)
+    assert aw.path.ompl_backend.PLANNERS == aw.choices.OMPL_PLANNERS  # the tuple of names it always had
     assert PLANNERS["armswarm"].function() is aw.path.rrt.plan_path
     assert PLANNERS["ompl:BITstar"].function() is aw.path.ompl_backend.plan_path_ompl
     assert PLANNERS["ompl:BITstar"].options == {"planner": "BITstar"} and not PLANNERS["ompl:BITstar"].iterations
@@ -185,3 +186,20 @@ def test_no_source_file_over_600_lines_and_at_most_four_functions_over_60():
     assert len(long) <= 4, long
     by_all_lines = [f for f in _sizes(count_docstrings=True)[1] if f[0] > 60]
     assert len(by_all_lines) <= 4, sorted(by_all_lines, reverse=True)
+
+
+def test_every_part_of_a_search_report_is_a_read_only_name_of_the_plan():
+    from armswarm.result import Plan, SearchReport
+
+    for f in dataclasses.fields(SearchReport):
+        assert isinstance(getattr(Plan, f.name, None), property), f.name
+    assert isinstance(Plan.path, property)
+
+
+def test_path_to_some_goal_still_takes_a_planner_by_name():
+    from armswarm.path.goals import _registered
+
+    assert _registered(None) is PLANNERS["armswarm"] and _registered("armswarm") is PLANNERS["armswarm"]
+    assert _registered("RRTConnect") is PLANNERS["ompl:RRTConnect"] is _registered("ompl:RRTConnect")
+    with pytest.raises(InvalidInputError, match="path_planner"):
+        _registered("Nope")

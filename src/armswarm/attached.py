@@ -20,6 +20,7 @@ allowed contacts has none: its checks and proofs run on coal alone (slower, as s
 from __future__ import annotations
 
 import dataclasses
+import threading
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -38,6 +39,7 @@ _IDENTITY4: Mat4 = tuple(tuple(float(x) for x in row) for row in np.eye(4))
 
 # How many robot variants (one per set of carried objects) a robot keeps built.
 CARRYING_CACHE = 8
+_CACHE_LOCK = threading.RLock()
 
 def _pose(value: Any) -> Mat4:
     """``value`` (None, a 4x4 rigid transform or a ``pin.SE3``) as a 4x4 tuple."""
@@ -151,11 +153,12 @@ def robot_with(robot: Any, attached: Any = ()) -> Any:
     exact = robot.__dict__.get("_exact_robot")
     if exact is not None:
         return robot_with(exact, items).convex_hulls
-    cache = robot.__dict__.setdefault("_carrying", {})
-    variant = cache.pop(items, None) or _carrying(robot, items)
-    cache[items] = variant  # the most recent last: a program with ever new grasps keeps the last few only
-    while len(cache) > CARRYING_CACHE:
-        del cache[next(iter(cache))]
+    with _CACHE_LOCK:  # plans in several threads may share one robot
+        cache = robot.__dict__.setdefault("_carrying", {})
+        variant = cache.pop(items, None) or _carrying(robot, items)
+        cache[items] = variant  # the most recent last: a program with ever new grasps keeps the last few only
+        while len(cache) > CARRYING_CACHE:
+            del cache[next(iter(cache))]
     return variant
 
 
@@ -221,8 +224,10 @@ def _object_pairs(geometry: pin.GeometryModel, owners: list[str], carried: set[i
 
 def _touch(a: pin.GeometryObject, b: pin.GeometryObject) -> bool:
     """True when two geometries on the same joint touch (their placements in that joint's frame)."""
+    request = coal.CollisionRequest()
+    request.enable_contact = True  # as collision.py asks: without it coal 3.0.3 misses some deep penetrations
     return coal.collide(a.geometry, coal.Transform3s(a.placement.rotation, a.placement.translation), b.geometry,
-                        coal.Transform3s(b.placement.rotation, b.placement.translation), coal.CollisionRequest(),
+                        coal.Transform3s(b.placement.rotation, b.placement.translation), request,
                         coal.CollisionResult()) > 0
 
 
@@ -232,8 +237,6 @@ def contact_pairs(value: Any) -> frozenset[tuple[str, str]]:
     the names are checked against a robot and a scene by :func:`allowed_mask`."""
     if value is None:
         return frozenset()
-    if isinstance(value, frozenset) and all(isinstance(p, tuple) for p in value):
-        return value
     pairs = list(value) if isinstance(value, Iterable) and not isinstance(value, str) else None
     if pairs is None or not all(isinstance(p, Sequence) and not isinstance(p, str) and len(p) == 2
                                 and all(isinstance(n, str) for n in p) for p in pairs):

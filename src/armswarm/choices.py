@@ -1,9 +1,10 @@
 """The names every choice of ``plan()`` offers, and the registry of path planners: a leaf module.
 
-It imports nothing of armswarm but its errors, and no third-party package, so the settings value
-(:class:`~armswarm.settings.PlanSettings`), the CLI's help and any check of a name know every choice
-without loading Pinocchio, coal, numba or a planner. The modules that implement a choice read its
-names here.
+It imports nothing of armswarm but its errors, and no third-party package; the settings module
+(:class:`~armswarm.settings.PlanSettings`) imports only it, ``checks`` and ``optim``, so neither of them
+pulls in Pinocchio, coal, numba or a planner. (Importing any ``armswarm`` module still runs the
+package's ``__init__``, which loads the whole API: the lightness is of the modules' own imports, which
+``tests/test_structure.py`` checks.) The modules that implement a choice read its names here.
 
 **Path planners.** :data:`PLANNERS` maps each ``path_planner`` name to a :class:`PathPlanner`: a
 callable with one signature,
@@ -108,12 +109,18 @@ def register_planner(name: str, target: Callable[..., Any] | str, *, summary: st
 def planner_choices() -> str:
     """Every planner name in words: ``'armswarm' or 'ompl:NAME' with NAME one of RRTConnect, ...``."""
     families: dict[str, list[str]] = {}
-    for name in PLANNERS:
-        family, _, member = name.partition(":")
-        families.setdefault(family, []).append(member)
+    for name, entry in PLANNERS.items():
+        families.setdefault(entry.family, []).append(name.partition(":")[2])
     words = [f"'{family}'" if members == [""] else f"'{family}:NAME' with NAME one of {', '.join(members)}"
              for family, members in families.items()]
     return words[0] if len(words) == 1 else f"{', '.join(words[:-1])} or {words[-1]}"
+
+
+def planner_help() -> str:
+    """The CLI's help for ``--path-planner``: the names, what the default does, and what the others need."""
+    needs = sorted({f"{entry.family}:NAME needs the {entry.requires} extra" for entry in PLANNERS.values()
+                    if entry.requires})
+    return f"{planner_choices()} (default armswarm: {PLANNERS['armswarm'].summary}; {'; '.join(needs)})"
 
 
 def path_planner(name: Any) -> PathPlanner:

@@ -3,7 +3,8 @@
 :class:`CollisionWorld` holds the robot's collision geometries and the scene's obstacles as one
 Pinocchio ``GeometryModel`` with its collision pairs: every robot geometry against every obstacle,
 plus the robot's self-collision pairs (see :func:`~armswarm.robot_loaders.self_collision_pairs`) when
-``self_collision`` is on. It is built once per (robot, scene, self_collision, margin) and cached by the robot
+``self_collision`` is on. It is built once per (robot, scene, self_collision, margin, padding, allowed contacts)
+and cached by the robot
 (:meth:`Robot.collision_world <armswarm.Robot.collision_world>`); the objective, the polish and the
 path code take it instead of the robot, the scene and the flags one by one.
 

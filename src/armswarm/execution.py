@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,7 @@ import numpy as np
 
 from . import checks
 from .control import ComputedTorque, Controller, Dynamics, as_controller
-from .errors import InvalidInputError
+from .errors import ArmswarmWarning, InvalidInputError
 from .robot import Robot, as_robot
 from .scene import ObstacleLike, Scene, as_scene
 
@@ -224,10 +225,13 @@ def _run(dyn: Dynamics, controller: Controller, times: np.ndarray, refs: tuple, 
     return rec
 
 
-def _clearances(robot: Robot, scene: Scene, Q: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The exact clearances of the rows ``idx`` of ``Q``: (to the obstacles, between the robot's own links)."""
+def _clearances(robot: Robot, scene: Scene, Q: np.ndarray, idx: np.ndarray, allowed: Any
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The exact clearances of the rows ``idx`` of ``Q``: (to the obstacles but the ``allowed`` contacts,
+    between the robot's own links)."""
     Qc = Q[idx]
-    obstacles = robot.clearance(Qc, scene, self_collision=False) if len(scene) else np.full(len(Qc), np.inf)
+    obstacles = robot.collision_world(scene, self_collision=False, allowed_contacts=allowed).clearance(Qc) \
+        if len(scene) else np.full(len(Qc), np.inf)
     return np.asarray(obstacles, dtype=float).reshape(-1), np.asarray(robot.clearance(Qc), dtype=float).reshape(-1)
 
 
@@ -239,7 +243,7 @@ def _excess(robot: Robot, Q: np.ndarray) -> float:
 
 def simulate(robot: Robot, trajectory: Any, obstacles: ObstacleLike = None, *, controller: Any = None,
              rate_hz: float = DEFAULT_RATE_HZ, settle_s: float = DEFAULT_SETTLE_S, q0: Any = None, qd0: Any = None,
-             clearance_every: int = 1, plan: Any = None) -> Execution:
+             clearance_every: int = 1, plan: Any = None, allowed_contacts: Any = ()) -> Execution:
     """Simulate ``robot`` tracking ``trajectory`` under feedback control (module docstring: the scheme).
 
     Args:
@@ -257,6 +261,11 @@ def simulate(robot: Robot, trajectory: Any, obstacles: ObstacleLike = None, *, c
         clearance_every: the clearance is computed at every this-many-th executed sample (and the last):
             1 (default) is every sample; on a Panda's meshes each costs about 0.35 ms.
         plan: the :class:`~armswarm.Plan` the trajectory comes from, kept for the page (``Plan.simulate``).
+        allowed_contacts: pairs (link or attached object, obstacle) left out of the clearance, as the plan
+            let them touch (``Plan.simulate`` passes the plan's).
+
+    The robot's own inertias are simulated: an object it carries (:class:`~armswarm.Attached`) moves with
+    its link in the clearance, but its mass is not in the dynamics (a warning says so).
     """
     robot = as_robot(robot)
     trajectory = _trajectory(trajectory)
@@ -273,6 +282,10 @@ def simulate(robot: Robot, trajectory: Any, obstacles: ObstacleLike = None, *, c
     if isinstance(controller, ComputedTorque):
         controller.check_rate(robot.nq, 1.0 / rate, robot.joint_names)
     dyn = Dynamics(robot)
+    if robot.attached:
+        names = ", ".join(a.name for a in robot.attached)
+        warnings.warn(f"simulate: the carried objects ({names}) have no mass in the dynamics; the tracking errors "
+                      "and torques are those of the robot alone", ArmswarmWarning, stacklevel=2)
     times = np.arange(steps + 1) / rate
     refs = _references(trajectory, times, robot.nq)
     start = _initial(q0, refs[0][0], "q0"), _initial(qd0, refs[1][0], "qd0")
@@ -282,7 +295,8 @@ def simulate(robot: Robot, trajectory: Any, obstacles: ObstacleLike = None, *, c
     return _measure(robot, scene, trajectory, times, refs, run, dyn,
                     dict(rate_hz=rate, settle_s=settle, duration_s=float(trajectory.duration), clearance_every=every,
                          controller=controller, integrator="rk4, torque held over each step", wall_time_s=wall,
-                         robot=robot, scene=scene, trajectory=trajectory, plan=plan))
+                         robot=robot, scene=scene, trajectory=trajectory, plan=plan,
+                         allowed_contacts=allowed_contacts))
 
 
 def _measure(robot: Robot, scene: Scene, trajectory: Any, times: np.ndarray, refs: tuple, run: _Run, dyn: Dynamics,
@@ -299,8 +313,9 @@ def _measure(robot: Robot, scene: Scene, trajectory: Any, times: np.ndarray, ref
     clipped = np.abs(raw) > dyn.effort_limit
     per_joint = clipped.sum(axis=0)
     idx = np.unique(np.append(np.arange(0, n, settings["clearance_every"]), n - 1))
-    executed, own = _clearances(robot, scene, Q, idx)
-    planned, planned_own = _clearances(robot, scene, q_ref, idx)
+    allowed = settings.pop("allowed_contacts")
+    executed, own = _clearances(robot, scene, Q, idx, allowed)
+    planned, planned_own = _clearances(robot, scene, q_ref, idx, allowed)
     touching = idx[(executed <= 0) | (own <= 0)]
     if run.diverged_at is None:
         message = (f"tracked {settings['duration_s']:.3g} s of motion and {settings['settle_s']:.3g} s of settling; "
@@ -329,4 +344,5 @@ def simulate_plan(plan: Any, **options: Any) -> Execution:
     if getattr(plan, "trajectory", None) is None:
         raise InvalidInputError(f"the plan has no trajectory to execute (status {getattr(plan, 'status', '?')!r}: "
                                 "no certified path); plan with path=True and simulate a plan that found one")
-    return simulate(plan.robot, plan.trajectory, plan.scene, plan=plan, **options)
+    return simulate(plan.robot, plan.trajectory, plan.scene, plan=plan,
+                    allowed_contacts=getattr(plan, "allowed_contacts", ()), **options)

@@ -95,14 +95,6 @@ class Solution:
     def success(self) -> bool:
         return bool(self.row["success"])
 
-    def cells(self, columns: Sequence[str], joint_names: Sequence[str] = ()) -> list[Any]:
-        """The row's values in ``columns`` order (:func:`armswarm.batch.solution_columns`; None for an empty cell)."""
-        from .batch.columns import QUATERNION_COLUMNS, joint_columns  # the CSV's columns belong to the file batch
-        values = {"id": self.goal.id, **dict(zip("xyz", self.goal.position)),
-                  **dict(zip(QUATERNION_COLUMNS, self.goal.orientation or ())), **self.row,
-                  **{name: self.row[f"q{i}"] for i, name in enumerate(joint_columns(joint_names))}}
-        return [values.get(c) for c in columns]
-
 
 #: The clearance column is rounded to about this fraction of the robot's reach. Robot.clearance of one
 #: configuration differs by ~1e-9 of its value between processes (measured: it depends on which collision

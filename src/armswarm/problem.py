@@ -166,6 +166,11 @@ def build_problem(robot: Robot, goal: Any, obstacles: ObstacleLike = (), *, star
     robot = robot_with(as_robot(robot), attached)
     allowed = contact_pairs(allowed_contacts)
     settings = PlanSettings.from_options(settings, **options)
+    if robot.attached and not settings.self_collision:
+        names = ", ".join(item.name for item in robot.attached)
+        raise InvalidInputError(f"self_collision=False with attached objects ({names}): an object is checked against "
+                                "the robot's links as a self-collision pair, which self_collision=False would skip; "
+                                "keep self_collision=True to carry objects")
     if not robot.reach > 0:
         raise InvalidInputError(f"robot {robot.name!r} cannot move its tip {robot.tip!r} (reach 0: no joint between "
                                 "the base and the tip moves it); choose a tip further along the chain")

@@ -224,7 +224,7 @@ def report(problem: Problem, found: SearchResult, q: np.ndarray, verdict: Verdic
         time_s=time.perf_counter() - started, method=pipeline_name(problem, found), goal=goal.position,
         tol=goal.tol, start=problem.start, search=search, rotation_error=rotation_error if goal.is_pose else math.nan,
         goal_rotation=goal.rotation, rot_tol=goal.rot_tol, seed=seed, robot=problem.robot, scene=problem.scene,
-        path_info=path_info, trajectory=trajectory)
+        path_info=path_info, trajectory=trajectory, allowed_contacts=problem.exact.allowed_contacts)
 
 
 def _search_report(problem: Problem, found: SearchResult, answer_cost: np.ndarray) -> SearchReport:
@@ -268,4 +268,4 @@ def report_infeasible(problem: Problem, reason: str, seed: Any, started: float) 
                 goal=problem.goal.position, tol=problem.goal.tol, start=q, search=SearchReport(swarm_error=error),
                 rotation_error=rotation_error if problem.goal.is_pose else math.nan,
                 goal_rotation=problem.goal.rotation, rot_tol=problem.goal.rot_tol, seed=seed, robot=problem.robot,
-                scene=problem.scene)
+                scene=problem.scene, allowed_contacts=problem.exact.allowed_contacts)

@@ -107,6 +107,8 @@ class Plan:
             collision-free (None when no goal configuration or no path was found, or path=False).
         trajectory: the path timed within the joint velocity/acceleration limits (``.t``, ``.q``,
             ``.qd``, ``.sample(dt)``); path_info: how the path was found, its lengths and time.
+        allowed_contacts: the pairs (link or object, obstacle) this plan let touch (``simulate`` leaves
+            them out of the executed motion's clearance too).
         swarm_best: the swarm's best configuration after each iteration, 0 first (the HTML ghosts;
             with ``strategy="auto"``, of the swarm's last round).
     """
@@ -132,6 +134,7 @@ class Plan:
     scene: Scene | None = field(default=None, repr=False)
     path_info: PathResult | None = field(default=None, repr=False)
     trajectory: Trajectory | None = field(default=None, repr=False)
+    allowed_contacts: frozenset[tuple[str, str]] = frozenset()
 
     iterations = _search_attribute("iterations")
     evaluations = _search_attribute("evaluations")

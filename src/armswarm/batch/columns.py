@@ -7,13 +7,16 @@ import io
 from collections.abc import Sequence
 from typing import Any
 
+from ..result import row_columns
+
 __all__ = ["QUATERNION_COLUMNS", "csv_line", "joint_columns", "line_ending", "solution_columns"]
 
 #: A pose goal's orientation: a unit quaternion, scalar first (goals CSV and solutions CSV alike).
 QUATERNION_COLUMNS = ("qw", "qx", "qy", "qz")
 # The columns picked from Plan.row() around the goal configuration q0..q{nq-1}.
-_BEFORE_Q = ("success", "status", "error", "clearance", "swarm_error", "iterations", "evaluations", "time_s", "seed")
-_AFTER_Q = ("path_waypoints", "duration_s", "message")
+_BEFORE_Q = row_columns("success", "status", "error", "clearance", "swarm_error", "iterations", "evaluations",
+                        "time_s", "seed")
+_AFTER_Q = row_columns("path_waypoints", "duration_s", "message")
 
 
 def joint_columns(joints: int | Sequence[str]) -> list[str]:
@@ -38,6 +41,15 @@ def solution_columns(joints: int | Sequence[str], *, pose: bool = False) -> list
         before.insert(before.index("error") + 1, "rotation_error")
     return ["id", "x", "y", "z", *(QUATERNION_COLUMNS if pose else ()), *before, *(f"q{i}" for i in range(nq)),
             *names, *_AFTER_Q]
+
+
+def solution_cells(solution: Any, columns: Sequence[str], joint_names: Sequence[str] = ()) -> list[Any]:
+    """A :class:`~armswarm.many.Solution`'s values in ``columns`` order (:func:`solution_columns`; None for an
+    empty cell)."""
+    goal, row = solution.goal, solution.row
+    values = {"id": goal.id, **dict(zip("xyz", goal.position)), **dict(zip(QUATERNION_COLUMNS, goal.orientation or ())),
+              **row, **{name: row[f"q{i}"] for i, name in enumerate(joint_columns(joint_names))}}
+    return [values.get(c) for c in columns]
 
 
 def csv_line(cells: Sequence[Any], newline: bytes = b"\n") -> bytes:

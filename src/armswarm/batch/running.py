@@ -18,7 +18,7 @@ from ..problem import parse_start
 from ..robot import Robot, as_robot
 from ..scene import ObstacleLike, as_scene
 from ..settings import PlanSettings
-from .columns import csv_line, solution_columns
+from .columns import csv_line, solution_cells, solution_columns
 from .output import FileOutput, StreamOutput, stream_name
 from .record import run_record
 from .resume import start_output
@@ -134,7 +134,7 @@ def run_batch(
             for task, solution in ex.map_unordered(solve_goal, tasks, desc="batch", unit="goal"):
                 if task.goal.id in written:  # each task is yielded once; never write a row twice
                     continue
-                output.write(csv_line(solution.cells(columns, robot.joint_names), output.newline))
+                output.write(csv_line(solution_cells(solution, columns, robot.joint_names), output.newline))
                 written.add(task.goal.id)
                 solved += solution.success
                 failed += not solution.success

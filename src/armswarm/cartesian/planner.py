@@ -135,7 +135,7 @@ def plan_cartesian(robot: Robot, poses: Any, obstacles: ObstacleLike = (), *, st
         trajectory=trajectory, deviation=deviation, rotation_deviation=rotation_deviation, max_deviation=tol,
         max_rotation_deviation=rot_tol, poses=line.poses, start=problem.start,
         clearance=float(np.min(problem.search.clearance(path))), time_s=time.perf_counter() - started,
-        robot=problem.robot, scene=problem.scene)
+        robot=problem.robot, scene=problem.scene, allowed_contacts=problem.exact.allowed_contacts)
 
 
 def _settings(options: dict[str, Any]) -> PlanSettings:

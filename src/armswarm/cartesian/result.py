@@ -67,6 +67,7 @@ class CartesianPlan:
     time_s: float
     robot: Robot | None = field(default=None, repr=False)
     scene: Scene | None = field(default=None, repr=False)
+    allowed_contacts: frozenset[tuple[str, str]] = frozenset()
 
     # what a page of armswarm.viz.plan_html reads from a plan
     method = "cartesian"
@@ -134,6 +135,13 @@ class CartesianPlan:
             "scene": None if self.scene is None else self.scene.name,
         }
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in data.items()}
+
+    def simulate(self, controller: Any = None, rate_hz: float = 1000.0, **options: Any) -> Any:
+        """Execute :attr:`trajectory` under feedback control: :meth:`armswarm.Plan.simulate` (the same
+        options), this line's allowed contacts left out of the clearance."""
+        from ..execution import simulate_plan
+
+        return simulate_plan(self, controller=controller, rate_hz=rate_hz, **options)
 
     def save_html(self, path: str | Path, *, camera: Any = None) -> Path:
         """Write one self-contained HTML animation: the arm along the path, the commanded line (a trace

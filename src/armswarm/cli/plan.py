@@ -8,7 +8,7 @@ import warnings
 
 from ..cartesian import plan_cartesian
 from ..checks import html_path
-from ..choices import TIMINGS, planner_choices
+from ..choices import TIMINGS, planner_help
 from ..errors import InvalidInputError, OptionIgnoredWarning
 from ..goal import JointGoal, pose_matrix
 from ..path.timing import write_trajectory_csv
@@ -137,7 +137,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="minimum clearance of every moving link from the obstacles (length unit; default 0)")
     p.add_argument("--no-path", action="store_true", help="the goal configuration only, no path")
     p.add_argument("--path-planner", default="armswarm", metavar="NAME",
-                   help=f"{planner_choices()} (default armswarm; ompl: needs the ompl extra)")
+                   help=planner_help())
     p.add_argument("--timing", default="auto", choices=TIMINGS,
                    help="auto (time-optimal with toppra when installed), toppra, or stop (at rest at each waypoint)")
     p.add_argument("--velocity-scale", type=float, default=1.0, metavar="F",

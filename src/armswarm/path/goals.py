@@ -1,11 +1,12 @@
-"""Which goal configuration to go to: the nearest that a straight segment reaches, else RRT-Connect to
-any of the nearest ones at once (a goal may sit in a pocket that another avoids).
+"""Which goal configuration to go to: the nearest that a straight segment reaches, else the registered
+planner (:data:`~armswarm.path.PLANNERS`; RRT-Connect by default) to any of the nearest ones at once (a
+goal may sit in a pocket that another avoids).
 
 The candidates are the search's best answer and its other distinct answers (nearest to the start
-first); each is polished only when it is used and kept only if it still meets the goal. The goal
-tree of RRT-Connect grows from up to :data:`RRT_GOAL_ATTEMPTS` of them at once; when it finds no
-path, spares (free members farther from the goal, polished) get one more search, within the same
-time budget.
+first); each is polished only when it is used and kept only if it still meets the goal. The planner
+gets up to :data:`RRT_GOAL_ATTEMPTS` of them at once (the roots of RRT-Connect's goal tree); when it
+finds no path, spares (free members farther from the goal, polished) get one more search, within the
+same time budget.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..choices import PLANNERS, PathPlanner
+from ..choices import PLANNERS, PathPlanner, path_planner
 from ..goal import Goal
 from ..refine import DISTINCT_RAD, goal_errors, polish
 from .fast import fast_path
@@ -31,15 +32,17 @@ RRT_GOAL_ATTEMPTS = 3
 def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_best: np.ndarray,
                       others: list[np.ndarray], spares: Callable[[], list[np.ndarray]], rng: np.random.Generator, *,
                       refine: bool = True, max_iter: int = 3000, budget_s: float = 20.0,
-                      planner: PathPlanner = PLANNERS["armswarm"]) -> tuple[np.ndarray, PathResult]:
+                      planner: PathPlanner | str | None = None) -> tuple[np.ndarray, PathResult]:
     """(goal configuration, path result) from ``start`` (module docstring).
 
     ``q_best`` is a verified goal configuration, ``others`` the swarm's other distinct answers
-    (unpolished), ``spares()`` more free candidates (built only when RRT-Connect fails); ``refine``
+    (unpolished), ``spares()`` more free candidates (built only when the planner finds no path); ``refine``
     polishes a candidate before it is used; ``planner`` is the one of :data:`~armswarm.path.PLANNERS`
-    that searches where no straight segment reaches a goal configuration. With no path, the answer
-    stays ``q_best``.
+    (or its name; None: ``"armswarm"``; an OMPL planner's bare name, as before the registry, is
+    ``"ompl:NAME"``) that searches where no straight segment reaches a goal configuration. With no
+    path, the answer stays ``q_best``.
     """
+    planner = _registered(planner)
     t0 = time.perf_counter()
     if planner.fast_model_first:  # the compiled planner on the fast model; the sampled one where it fails
         fast = fast_path(motion, start, q_best, rng, max_iter=max_iter)
@@ -80,6 +83,15 @@ def path_to_some_goal(motion: MotionChecker, goal: Goal, start: np.ndarray, q_be
         return q_best, found
     reached = found.path[-1]
     return reached, dataclasses.replace(found, time_s=time.perf_counter() - t0)
+
+
+def _registered(planner: PathPlanner | str | None) -> PathPlanner:
+    """The :class:`PathPlanner` a ``planner`` argument names."""
+    if isinstance(planner, PathPlanner):
+        return planner
+    if planner is None:
+        return PLANNERS["armswarm"]
+    return path_planner(planner if planner in PLANNERS or not isinstance(planner, str) else f"ompl:{planner}")
 
 
 @dataclass(frozen=True)

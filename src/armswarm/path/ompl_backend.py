@@ -21,7 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from ..choices import OMPL_PLANNERS as PLANNERS  # noqa: F401 - registered as "ompl:NAME" in armswarm.choices
+# the names of OMPL's planners offered (registered as "ompl:NAME" in armswarm.choices; this module's
+# PLANNERS since before the registry, which is armswarm.path.PLANNERS)
+from ..choices import OMPL_PLANNERS as PLANNERS  # noqa: F401
 from ..errors import InvalidInputError
 from ..wording import plural
 from .motion import MotionChecker
