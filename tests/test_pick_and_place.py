@@ -133,3 +133,17 @@ def test_executing_a_phase_leaves_its_allowed_contact_out_and_says_the_box_has_n
     with pytest.warns(aw.ArmswarmWarning):
         blind = aw.simulate(lift.robot, lift.trajectory, lift.scene, clearance_every=25)
     assert blind.touched and blind.first_contact_s == 0.0  # the box stands on the table at the start
+
+
+def test_the_allowed_contacts_touch_but_never_press_in(task):
+    held = task.phases[2].holding
+    model = Independent(task.robot, [("box", coal.Box(*held.shape.size), held.link, np.array(held.pose))],
+                        fingers=0.04)
+    fixed = coal_obstacles(task.fixed)
+    for k, obstacle in ((2, "table"), (4, "shelf_board")):
+        gaps = []
+        for q in _samples(task.phases[k].motion):
+            _, shape, M = next(p for p in model.placed(q) if p[0] == "box")
+            other, N = fixed[obstacle]
+            gaps.append(coal.distance(shape, M, other, N, coal.DistanceRequest(), coal.DistanceResult()))
+        assert min(gaps) >= -1e-6 and min(gaps) <= 1e-6, (obstacle, min(gaps))  # touching, not pressed in
