@@ -233,3 +233,16 @@ def test_carrying_needs_self_collision_and_contacts_must_be_pairs():
     with pytest.raises(aw.InvalidInputError, match="allowed_contacts must be pairs"):
         aw.plan(panda, aw.JointGoal(start), [wall], start=start, attached=[ball],
                 allowed_contacts=frozenset({("ball", "wall", "x")}))
+
+
+def test_an_attached_pose_is_read_as_a_goal_rotation_is():
+    from armswarm.goal import rotation_angle
+
+    R = pin.Quaternion(0.7071, 0.0, 0.7071, 0.0).toRotationMatrix()  # copied with four digits: not exactly unit
+    T = np.eye(4)
+    T[:3, :3] = R
+    pose = np.array(aw.Attached(aw.Sphere(0.02), "flange", pose=T).pose)
+    np.testing.assert_allclose(pose[:3, :3] @ pose[:3, :3].T, np.eye(3), atol=1e-12)  # made exactly orthonormal
+    assert rotation_angle(R, pose[:3, :3]) < 1e-4
+    with pytest.raises(aw.InvalidInputError, match="not a rotation matrix"):
+        aw.Attached(aw.Sphere(0.02), "flange", pose=np.diag([1.0, 1.0, -1.0, 1.0]))

@@ -50,11 +50,10 @@ def _pose(value: Any) -> Mat4:
     arr = checks.real_array(value, "Attached pose", "a 4x4 rigid transform (or a pin.SE3)")
     if arr.shape != (4, 4):
         raise InvalidInputError(f"Attached pose must be a 4x4 rigid transform (or a pin.SE3), got shape {arr.shape}")
-    R = arr[:3, :3]
-    if not np.allclose(arr[3], [0, 0, 0, 1]) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) \
-            or np.linalg.det(R) < 0:
-        raise InvalidInputError("Attached pose must be a rigid transform: a proper rotation (orthonormal, det +1) "
-                                f"and a last row 0 0 0 1, got {arr.tolist()}")
+    if not np.allclose(arr[3], [0, 0, 0, 1]):
+        raise InvalidInputError(f"Attached pose must be a rigid transform with a last row 0 0 0 1, got {arr.tolist()}")
+    arr = arr.copy()
+    arr[:3, :3] = checks.rotation_matrix(arr[:3, :3], "Attached pose's rotation")  # as a goal's rotation is read
     return tuple(tuple(float(x) for x in row) for row in arr)
 
 

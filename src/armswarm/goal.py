@@ -42,10 +42,11 @@ def default_tol(reach: float) -> float:
 def rotation_angle(R_goal: np.ndarray, R: np.ndarray) -> np.ndarray | float:
     """Angle (rad, in [0, pi]) of the rotation ``R_goal^T R``: the norm of its SO(3) log.
 
-    ``R`` is one (3, 3) rotation (returns a float) or a batch (S, 3, 3) (returns (S,)). Computed as
-    ``atan2(|sin|, cos)`` from the skew and symmetric parts, accurate near 0 and near pi alike.
+    ``R`` is one (3, 3) rotation (returns a float) or a batch (S, 3, 3) (returns (S,)); ``R_goal`` one
+    rotation or a batch of the same length (pair by pair). Computed as ``atan2(|sin|, cos)`` from the
+    skew and symmetric parts, accurate near 0 and near pi alike.
     """
-    M = np.einsum("ji,...jk->...ik", R_goal, R)
+    M = np.einsum("...ji,...jk->...ik", R_goal, R)
     cos = 0.5 * (M[..., 0, 0] + M[..., 1, 1] + M[..., 2, 2] - 1.0)
     sx, sy, sz = M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]
     angle = np.arctan2(0.5 * np.sqrt(sx * sx + sy * sy + sz * sz), cos)

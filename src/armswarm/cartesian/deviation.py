@@ -14,13 +14,15 @@ the allowed deviation, so a segment passes when its samples stay within three qu
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
 import numpy as np
 
+from ..goal import rotation_angle
 from ..kinematics import is_prismatic
-from .line import ToolLine, rotation_angles
+from .line import ToolLine
 
 # Samples of one segment are at most this share of the allowed deviation apart (tip motion bound).
 SAMPLE_SHARE = 0.5
@@ -28,6 +30,7 @@ SAMPLE_SHARE = 0.5
 MAX_SAMPLES = 4000
 
 
+@functools.lru_cache(maxsize=8)  # a function of the robot alone, asked for at every IK step of a line
 def tip_rates(robot: Any) -> tuple[np.ndarray, np.ndarray]:
     """(position (nq,), rotation (nq,)): a unit motion of joint j moves the tip by at most ``position[j]``
     (length unit) and turns it by at most ``rotation[j]`` (rad): 1 for a revolute joint between the base
@@ -58,7 +61,7 @@ def samples_bound(robot: Any, line: ToolLine, Q: np.ndarray, s: np.ndarray, step
     the position measured to the straight ``segments`` of ``line`` (module docstring)."""
     poses = tip_poses(robot, Q)
     position = line.distance_to_segments(poses[:, :3, 3], segments)
-    rotation = rotation_angles(line.rotations_at(s), poses[:, :3, :3])
+    rotation = rotation_angle(line.rotations_at(s), poses[:, :3, :3])
     radii, turning = tip_rates(robot)
     if len(Q) == 1:
         return float(position[0]), float(rotation[0])

@@ -116,14 +116,6 @@ class ToolLine:
         return best
 
 
-def rotation_angles(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """(S,) angle (rad, in [0, pi]) of the rotation between each pair of orientations A[i], B[i] (S, 3, 3)."""
-    M = np.einsum("sji,sjk->sik", A, B)
-    cos = 0.5 * (M[:, 0, 0] + M[:, 1, 1] + M[:, 2, 2] - 1.0)
-    skew = np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0], M[:, 1, 0] - M[:, 0, 1]], axis=1)
-    return np.arctan2(0.5 * np.linalg.norm(skew, axis=1), cos)
-
-
 def parse_line(poses: Any, start_pose: np.ndarray, reach: float, rotation_weight: float) -> ToolLine:
     """The :class:`ToolLine` from the start's tip pose (4, 4) through ``poses``: a sequence whose items
     are each a position (2 or 3 values; the orientation held from the pose before), a 4x4 matrix or a
