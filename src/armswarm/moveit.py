@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,7 +53,14 @@ _UNSUPPORTED_SHAPES = {
 
 
 # ------------------------------------------------------------------------------------------ poses
-def _numbers(value: Any, count: int, what: str, keys: str) -> np.ndarray:
+Rotation = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+Pose = tuple[Rotation, tuple[float, float, float]]  # (rotation, position) in plain floats
+_IDENTITY: Rotation = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+_ORIGIN = (0.0, 0.0, 0.0)
+_PLAIN_NUMBERS = (float, int)  # exact types: bool (an int subclass) is not among them
+
+
+def _numbers(value: Any, count: int, what: str, keys: str) -> tuple[float, ...]:
     """``count`` finite numbers from a list or a mapping with ``keys`` (``"xyz"``, ``"xyzw"``)."""
     if isinstance(value, Mapping):
         missing = [k for k in keys if k not in value]
@@ -61,56 +68,67 @@ def _numbers(value: Any, count: int, what: str, keys: str) -> np.ndarray:
             raise SceneError(f"{what} needs the fields {', '.join(keys)}; missing {', '.join(missing)} in "
                              f"{_short(value)}")
         value = [value[k] for k in keys]
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise SceneError(f"{what} must be {count} numbers ({', '.join(keys)}), got {_short(value)}") from None
-    if arr.shape != (count,) or not np.all(np.isfinite(arr)):
+    if type(value) in (list, tuple) and len(value) == count and all(type(v) in _PLAIN_NUMBERS for v in value):
+        try:
+            out = tuple(float(v) for v in value)  # a message's common case, without numpy's per-call cost
+        except OverflowError:  # an int beyond float range
+            out = ()
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise SceneError(f"{what} must be {count} numbers ({', '.join(keys)}), got {_short(value)}") from None
+        out = tuple(float(v) for v in arr.reshape(-1)) if arr.shape == (count,) else ()
+    if len(out) != count or not all(math.isfinite(v) for v in out):
         raise SceneError(f"{what} must be {count} finite numbers ({', '.join(keys)}), got {_short(value)}")
-    return arr
+    return out
 
 
-def quaternion_matrix(xyzw: np.ndarray, what: str = "orientation") -> np.ndarray:
-    """The rotation matrix of a ROS quaternion (x, y, z, w); within 1e-3 of unit norm it is normalised,
-    beyond that refused (a zero or garbled quaternion is not a rotation)."""
-    norm = float(np.linalg.norm(xyzw))
+def quaternion_matrix(xyzw: Sequence[float], what: str = "orientation") -> Rotation:
+    """The rotation matrix (rows) of a ROS quaternion (x, y, z, w); within 1e-3 of unit norm it is
+    normalised, beyond that refused (a zero or garbled quaternion is not a rotation)."""
+    x, y, z, w = (float(v) for v in xyzw)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
     if abs(norm - 1.0) > 1e-3:
-        raise SceneError(f"{what} must be a unit quaternion (x, y, z, w), got {xyzw.tolist()} of norm {norm:.6g} "
+        raise SceneError(f"{what} must be a unit quaternion (x, y, z, w), got {[x, y, z, w]} of norm {norm:.6g} "
                          "(allowed: within 1e-3 of 1, normalised)")
-    x, y, z, w = xyzw / norm
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
 
 
-def _pose(value: Any, what: str) -> tuple[np.ndarray, np.ndarray]:
-    """(rotation (3, 3), position (3,)) of a geometry_msgs/Pose given as a mapping; missing parts are identity."""
+def _pose(value: Any, what: str) -> Pose:
+    """(rotation, position) of a geometry_msgs/Pose given as a mapping; missing parts are identity."""
     if value is None:
-        return np.eye(3), np.zeros(3)
+        return _IDENTITY, _ORIGIN
     if not isinstance(value, Mapping):
         raise SceneError(f"{what} must be a mapping with 'position' and 'orientation', got {_short(value)}")
     unknown = set(value) - {"position", "orientation"}
     if unknown:
         raise SceneError(f"{what} has no field {sorted(unknown)[0]!r} (a pose has 'position' [x, y, z] and "
                          "'orientation' [x, y, z, w])")
-    position = np.zeros(3) if value.get("position") is None else \
+    position = _ORIGIN if value.get("position") is None else \
         _numbers(value["position"], 3, f"{what} position", "xyz")
-    rotation = np.eye(3) if value.get("orientation") is None else \
+    rotation = _IDENTITY if value.get("orientation") is None else \
         quaternion_matrix(_numbers(value["orientation"], 4, f"{what} orientation", "xyzw"), f"{what} orientation")
-    return rotation, position
+    return rotation, position  # type: ignore[return-value]
 
 
-def _compose(outer: tuple[np.ndarray, np.ndarray], inner: tuple[np.ndarray, np.ndarray]
-             ) -> tuple[np.ndarray, np.ndarray]:
+def _compose(outer: Pose, inner: Pose) -> Pose:
     """outer * inner for (rotation, position) pairs: ``inner`` is given in ``outer``'s frame."""
     (R1, p1), (R2, p2) = outer, inner
-    return R1 @ R2, R1 @ p2 + p1
+    if R1 is _IDENTITY and p1 is _ORIGIN:  # an object without a pose: its primitives' poses as they are
+        return inner
+    (b0, b1, b2) = R2
+    rotation = tuple((r[0] * b0[0] + r[1] * b1[0] + r[2] * b2[0], r[0] * b0[1] + r[1] * b1[1] + r[2] * b2[1],
+                      r[0] * b0[2] + r[1] * b1[2] + r[2] * b2[2]) for r in R1)
+    position = tuple(r[0] * p2[0] + r[1] * p2[1] + r[2] * p2[2] + p for r, p in zip(R1, p1))
+    return rotation, position  # type: ignore[return-value]
 
 
 # ------------------------------------------------------------------------------------------ shapes
-def _shape(kind: Any, dimensions: Any, pose: tuple[np.ndarray, np.ndarray], name: str, what: str) -> dict[str, Any]:
+def _shape(kind: Any, dimensions: Any, pose: Pose, name: str, what: str) -> dict[str, Any]:
     """The scene-file table of a MoveIt primitive ``kind`` with its ``dimensions`` at ``pose`` (world)."""
     if isinstance(kind, bool) or not isinstance(kind, (str, int)):  # a list or a mapping is no type (nor a key)
         raise SceneError(f"{what} has type {_short(kind)}; supported: box, sphere, cylinder "
@@ -125,19 +143,22 @@ def _shape(kind: Any, dimensions: Any, pose: tuple[np.ndarray, np.ndarray], name
         raise SceneError(f"{what} has type {kind!r}; supported: box, sphere, cylinder "
                          "(shape_msgs/SolidPrimitive 1, 2, 3)")
     layout = {"box": "[x, y, z] (full side lengths)", "sphere": "[radius]", "cylinder": "[height, radius]"}
-    try:
-        listed = dimensions if isinstance(dimensions, (list, tuple)) else [dimensions]
-        dims = np.asarray(listed, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise SceneError(f"{what} ({kind}) has dimensions {_short(dimensions)}, not numbers") from None
+    listed = dimensions if isinstance(dimensions, (list, tuple)) else [dimensions]
+    if all(type(v) is float for v in listed):
+        dims = [float(v) for v in listed]  # the common case, without numpy's per-call cost
+    else:
+        try:
+            dims = [float(v) for v in np.asarray(listed, dtype=float).reshape(-1)]
+        except (TypeError, ValueError):
+            raise SceneError(f"{what} ({kind}) has dimensions {_short(dimensions)}, not numbers") from None
     if len(dims) != counts[kind]:
         raise SceneError(f"{what} ({kind}) needs dimensions {layout[kind]}, got {_short(dimensions)}")
-    if not np.all(np.isfinite(dims) & (dims > 0)):
+    if not all(math.isfinite(v) and v > 0 for v in dims):
         raise SceneError(f"{what} ({kind}) needs dimensions {layout[kind]} > 0, got {_short(dimensions)}")
     rotation, center = pose
-    out: dict[str, Any] = {"type": kind, "center": [float(v) for v in center], "name": name}
+    out: dict[str, Any] = {"type": kind, "center": list(center), "name": name}
     if kind != "sphere":
-        out["rotation"] = [[float(v) for v in row] for row in rotation]
+        out["rotation"] = [list(row) for row in rotation]
     if kind == "box":
         out["size"] = [float(v) for v in dims]
     elif kind == "sphere":
@@ -245,7 +266,7 @@ class _Lines:
         self.at += 1
         return self.items[self.at - 1]
 
-    def numbers(self, count: int, what: str) -> np.ndarray:
+    def numbers(self, count: int, what: str) -> list[float]:
         n, line = self.next(what)
         try:
             values = [float(v) for v in line.split()]
@@ -253,14 +274,14 @@ class _Lines:
             values = []
         if len(values) != count or not all(math.isfinite(v) for v in values):
             raise SceneError(f"{self.source} line {n}: {what} must be {count} numbers, got {line!r}")
-        return np.array(values)
+        return values
 
-    def pose(self, what: str) -> tuple[np.ndarray, np.ndarray]:
+    def pose(self, what: str) -> Pose:
         position = self.numbers(3, f"{what} position (x y z)")
         n = self.items[self.at][0] if self.at < len(self.items) else 0
         xyzw = self.numbers(4, f"{what} orientation (qx qy qz qw)")
         try:
-            return quaternion_matrix(xyzw, f"{what} orientation"), position
+            return quaternion_matrix(xyzw, f"{what} orientation"), tuple(position)  # type: ignore[return-value]
         except SceneError as exc:
             raise SceneError(f"{self.source} line {n}: {exc}") from None
 
@@ -286,7 +307,7 @@ def scene_data_from_text(text: str, *, source: str = "<.scene text>") -> dict[st
             raise SceneError(f"{source} line {n}: expected an object line '* id' or the final '.', got {marker!r}")
         oid = marker[1:].strip()
         label = f"{source}: object {oid!r}"
-        outer = lines.pose(f"{label} pose") if new_format else (np.eye(3), np.zeros(3))
+        outer = lines.pose(f"{label} pose") if new_format else (_IDENTITY, _ORIGIN)
         count = lines.numbers(1, f"{label} shape count")[0]
         if count != int(count) or count < 0:
             raise SceneError(f"{label}: the shape count must be a whole number, got {count:g}")
@@ -304,7 +325,7 @@ def scene_data_from_text(text: str, *, source: str = "<.scene text>") -> dict[st
                 dims = dims[::-1]
             pose = _compose(outer, lines.pose(what))
             lines.numbers(4, f"{what} colour (r g b a)")
-            obstacles.append(_shape(kind, list(dims), pose, oid if count == 1 else f"{oid}/{k}", what))
+            obstacles.append(_shape(kind, dims, pose, oid if count == 1 else f"{oid}/{k}", what))
         if new_format:
             subframes = lines.numbers(1, f"{label} subframe count")[0]
             if subframes != int(subframes) or subframes < 0:

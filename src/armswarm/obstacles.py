@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,8 +45,32 @@ def _numbers(value: Any, what: str, expected: str) -> np.ndarray:
 _short = checks.short_repr
 
 
+_PLAIN_NUMBERS = (float, int)  # exact types: bool (an int subclass) is not among them
+
+
+def _plain_floats(value: Any, n: int) -> tuple[float, ...] | None:
+    """``value`` as ``n`` floats when it is a list or tuple of ``n`` plain Python numbers within
+    :data:`MAX_COORDINATE` (a scene's common case, read without numpy's per-call cost); else None, and
+    the checked path decides (and words the error)."""
+    if type(value) not in (list, tuple) or len(value) != n:
+        return None
+    try:
+        out = tuple([float(v) for v in value if type(v) in _PLAIN_NUMBERS])
+    except OverflowError:  # an int beyond float range
+        return None
+    if len(out) != n:
+        return None
+    for v in out:
+        if not abs(v) <= MAX_COORDINATE:  # NaN and inf fail the comparison
+            return None
+    return out
+
+
 def vec3(value: Any, what: str) -> Vec3:
     """``value`` as 3 floats within :data:`MAX_COORDINATE` (a point, a size); a SceneError naming ``what`` if not."""
+    plain = _plain_floats(value, 3)
+    if plain is not None:
+        return plain  # type: ignore[return-value]
     arr = _numbers(value, what, "3 finite numbers")
     if arr.shape != (3,):
         raise SceneError(f"{what} must be 3 finite numbers, got {_short(value)}")
@@ -60,12 +85,36 @@ def _name(value: Any) -> str:
 
 _EYE3 = np.eye(3)
 _ORTHONORMAL_TOL = 1e-6 + 1e-5 * _EYE3  # np.allclose(R R^T, I, atol=1e-6)'s bounds, without its overhead
+_PLAIN_TOL = (1e-6, 1e-6 + 1e-5)  # the same bounds off and on the diagonal
+
+
+def _plain_rotation(value: Any) -> Mat3 | None:
+    """A 3x3 rotation given as plain nested lists, checked as :func:`_rotation` checks it, in plain Python
+    (nine numbers: numpy's per-call cost is most of the work); None when it is not plain or not a proper
+    rotation (the checked path decides and words the error)."""
+    if type(value) not in (list, tuple) or len(value) != 3:
+        return None
+    rows = [_plain_floats(row, 3) for row in value]
+    if any(row is None for row in rows):
+        return None
+    (a, b, c), (d, e, f), (g, h, k) = rows  # type: ignore[misc]
+    on, off = _PLAIN_TOL[1], _PLAIN_TOL[0]
+    if not (abs(a * a + b * b + c * c - 1.0) <= on and abs(d * d + e * e + f * f - 1.0) <= on
+            and abs(g * g + h * h + k * k - 1.0) <= on and abs(a * d + b * e + c * f) <= off
+            and abs(a * g + b * h + c * k) <= off and abs(d * g + e * h + f * k) <= off):
+        return None
+    if a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) < 0:
+        return None
+    return tuple(rows)  # type: ignore[return-value]
 
 
 def _rotation(value: Any) -> Mat3:
     """A rotation given as None, roll-pitch-yaw (3,) in rad, or a 3x3 matrix -> 3x3 tuple."""
     if value is None:
         return _IDENTITY
+    plain = _plain_rotation(value)
+    if plain is not None:
+        return plain
     arr = _numbers(value, "rotation", "roll-pitch-yaw (3 angles, rad) or a 3x3 matrix")
     if arr.shape == (3,):
         big = [float(a) for a in arr if abs(a) > 2 * math.pi]
@@ -82,6 +131,8 @@ def _rotation(value: Any) -> Mat3:
 
 
 def _positive(value: Any, what: str) -> float:
+    if type(value) in _PLAIN_NUMBERS and 0 < value <= MAX_COORDINATE:  # the common case, without numpy
+        return float(value)
     arr = _numbers(value, what, "a finite number > 0")
     if arr.shape != ():
         raise SceneError(f"{what} must be a finite number > 0, got {_short(value)}")
@@ -162,23 +213,17 @@ class Obstacle:
             raise SceneError(f"each obstacle is a table with a 'type' and that type's fields, got {_short(data)}")
         data = dict(data)
         kind = data.pop("type", None)
-        types = {cls.kind: cls for cls in (Box, Prism, Sphere, Capsule, Cylinder, Mesh)}
+        types = _obstacle_types()
         if not isinstance(kind, str) or kind not in types:
             raise UnknownChoiceError("obstacle type", kind, types)
         cls = types[kind]
-        fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-        if kind == "prism":
-            fields["vertices"] = fields.pop("vertices_xy")
-        known = sorted(fields)
+        known, required = _file_fields(cls)
         for key in data:
-            if key not in fields:
+            if key not in known:
                 close = difflib.get_close_matches(str(key), known, n=1)
                 hint = f"; did you mean {close[0]!r}?" if close else ""
                 raise SceneError(f"a {kind} obstacle has no field {key!r}{hint} (its fields: type, "
                                  f"{', '.join(known)})")
-        required = [name for name, f in fields.items()
-                    if name == "center" or (f.default is dataclasses.MISSING
-                                            and f.default_factory is dataclasses.MISSING)]
         missing = [name for name in required if name not in data]
         if missing:
             raise SceneError(f"a {kind} obstacle needs {' and '.join(map(repr, missing))} (got "
@@ -189,6 +234,24 @@ class Obstacle:
         if kind == "prism":
             data["vertices_xy"] = data.pop("vertices")
         return cls(**data)
+
+
+@functools.cache
+def _obstacle_types() -> dict[str, type[Obstacle]]:
+    """Each obstacle type by its scene-file ``type`` name."""
+    return {cls.kind: cls for cls in (Box, Prism, Sphere, Capsule, Cylinder, Mesh)}
+
+
+@functools.cache
+def _file_fields(cls: type[Obstacle]) -> tuple[list[str], list[str]]:
+    """(every field, sorted; the required ones) of an obstacle type's scene-file table: ``center`` is
+    required of every type, and a prism's ``vertices_xy`` is written ``vertices``."""
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    if cls.kind == "prism":
+        fields["vertices"] = fields.pop("vertices_xy")
+    required = [name for name, f in fields.items()
+                if name == "center" or (f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)]
+    return sorted(fields), required
 
 
 def _placement(center: Vec3, rotation: Mat3) -> pin.SE3:
