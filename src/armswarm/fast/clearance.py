@@ -71,8 +71,7 @@ def _body_body(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndarray,
     for s in range(int(B[g, BODY_S0]), int(B[g, BODY_S1])):
         x, y, z = W[s, 0], W[s, 1], W[s, 2]
         to_ball = math.sqrt((x - bx) ** 2 + (y - by) ** 2 + (z - bz) ** 2) - SPH[s, 3] - rh
-        if to_ball >= best:
-            m = min(m, to_ball)
+        if to_ball >= min(m, best):  # no sphere of h is nearer to s than h's ball: s cannot lower the result
             continue
         for t in range(h0, h1):
             ds = math.sqrt((x - W[t, 0]) ** 2 + (y - W[t, 1]) ** 2 + (z - W[t, 2]) ** 2) - SPH[s, 3] - SPH[t, 3]
@@ -105,12 +104,14 @@ def context(arm: tuple, obs: tuple) -> tuple:
 
 @njit(cache=True)
 def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding: float, fine: float,
-                  out: np.ndarray) -> bool:
+                  out: np.ndarray, stop: bool = True) -> bool:
     """Components' clearance lower bounds at the placements ``ctx[0]`` (:func:`fk`) into ``out``:
     moving bodies first (less ``padding``), then self pairs, each less a slack of 2e-6 (coal's tolerance).
     Component k is computed only as far as ``need[k]``: its value is min(lower bound, need[k]) (each
     level stops as soon as it reaches that), and it is skipped where ``need[k] <= 0``. Returns True
-    when every one computed is > 0. ``ctx``: :func:`context`."""
+    when every one computed is > 0; with ``stop`` it returns False at the first that is not, and the
+    components after it are left as they were (a caller that reads every value passes False).
+    ``ctx``: :func:`context`."""
     T, G, warm, W, stamp, counter, last = ctx
     B, SPH, HV, ADJS, ADJ, moving, pairs = arm[1], arm[2], arm[3], arm[4], arm[5], arm[6], arm[7]
     O, PV, PVI, PN, PNI = obs
@@ -136,6 +137,8 @@ def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding:
         out[i] = best - padding - _SLACK
         if out[i] <= 0.0:
             free = False
+            if stop:
+                return False
     for k in range(len(pairs)):
         if need[nm + k] <= 0.0:
             continue
@@ -150,6 +153,8 @@ def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding:
         out[nm + k] = best - _SLACK
         if out[nm + k] <= 0.0:
             free = False
+            if stop:
+                return False
     return free
 
 
@@ -182,5 +187,5 @@ def clearances(Q: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float
     need = np.full(ncomp, cap)
     for s in range(len(Q)):
         fk(Q[s], arm[0], ctx[0])
-        clearances_at(ctx, arm, obs, need, padding, fine, out[s])
+        clearances_at(ctx, arm, obs, need, padding, fine, out[s], False)
     return out
