@@ -26,11 +26,11 @@ from .geometry import ObstacleShape, UnsupportedGeometry, obstacle_of
 from .model import FastArm
 
 #: Clearances are reported up to this many times the reach (larger values are capped).
-CAP_PER_REACH = 0.25
+CAP_PER_REACH = 0.1
 #: :meth:`FastWorld.free` computes clearances only up to this many times the reach (any positive will do).
 FREE_CAP_PER_REACH = 1e-6
 #: GJK on a body's hull refines its spheres' bound when that is below this many times the reach.
-FINE_PER_REACH = 0.02
+FINE_PER_REACH = 0.01
 #: A proof gives up on a piece whose motion bound is below this many times the reach.
 MIN_BOUND_PER_REACH = 1e-4
 #: A proof of one segment evaluates at most this many points.
