@@ -12,7 +12,7 @@ check to certify afterwards).
   goal. Samples come from a seeded xorshift generator: the same seed gives the same path.
 * :func:`simplify`: the farthest-visible pass (from each kept waypoint, the farthest later one it
   reaches in a proven straight line), then random shortcuts between points anywhere on the path,
-  then the farthest-visible pass again.
+  then the farthest-visible pass again where a shortcut changed the path.
 """
 
 from __future__ import annotations
@@ -440,6 +440,7 @@ def simplify(path: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs:
     path, C = _farthest_visible(path, C, arm, obs, cap, padding, fine, min_bound, max_evals, work, stats)
     pa, pb = np.empty(nq), np.empty(nq)
     ca, cb = np.empty(ncomp), np.empty(ncomp)
+    spliced = False
     for _ in range(attempts):
         if len(path) < 3:
             break
@@ -468,5 +469,7 @@ def simplify(path: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs:
         stats[0] += evals
         if ok:
             path, C = _splice(path, C, i, j, pa, ca, pb, cb)
-    path, C = _farthest_visible(path, C, arm, obs, cap, padding, fine, min_bound, max_evals, work, stats)
+            spliced = True
+    if spliced:  # the pass is deterministic: on the path it made itself, it would find exactly its own jumps
+        path, C = _farthest_visible(path, C, arm, obs, cap, padding, fine, min_bound, max_evals, work, stats)
     return path, stats[0]
