@@ -2,9 +2,10 @@
 
 A motion is collision-free when, for each component, the clearances at its two ends add up to more than
 how far any point of that body (relative to its partner, for a self pair) can move along it
-(``motion_radii @ |b - a|`` for a segment); otherwise the midpoint is evaluated and the halves are judged,
-breadth first (a collision is met early), each only for the components still open and each midpoint
-only as far as its halves need.
+(``motion_radii @ |b - a|`` for a segment); otherwise a point inside is evaluated and the two parts are
+judged, breadth first (a collision is met early), each only for the components still open and each point
+only as far as its parts need. The point is the middle of the stretch the ends' clearances leave
+uncovered (the midpoint when they are equal): it needs less than the midpoint would.
 """
 
 from __future__ import annotations
@@ -45,35 +46,47 @@ def _arc_bounds(v: np.ndarray, acc: np.ndarray, mrad: np.ndarray, ca: np.ndarray
 
 
 @njit(cache=True, inline="always")
-def _midpoint_need(opened: np.ndarray, i: int, C: np.ndarray, r0: int, r1: int, half: float, bound: np.ndarray,
-                   cap: float, need: np.ndarray) -> float:
-    """What piece i (ends at rows r0, r1 of C, half length ``half``) needs at its midpoint into ``need``:
-    per open component, enough to close both halves (any free value when the ends suffice), 0 for the
-    closed ones. Returns the widest open component's motion bound over the piece."""
-    widest = 0.0
+def _split(opened: np.ndarray, i: int, C: np.ndarray, r0: int, r1: int, t0: float, t1: float, bound: np.ndarray,
+           cap: float, need: np.ndarray) -> tuple:
+    """Where to cut piece i (from t0 to t1, its ends' clearances in rows r0, r1 of C) and what the point
+    there needs, into ``need``: per open component, enough to close both parts (any free value when the
+    ends suffice), 0 for the closed ones. The cut is the middle of the widest open component's stretch
+    that its ends' clearances leave uncovered (the piece's midpoint when they are equal), kept within the
+    piece's middle half. Returns (t of the cut, the widest open component's motion bound over the piece)."""
+    length = t1 - t0
+    widest, gap, tm = 0.0, 0.0, t0 + 0.5 * length
     for k in range(len(need)):
         if opened[i, k]:
-            widest = max(widest, 2.0 * half * bound[k])
-            need[k] = min(cap, max((half * bound[k] - min(C[r0, k], C[r1, k])) * (1.0 + 1e-9) + 1e-12, 1e-12))
+            widest = max(widest, length * bound[k])
+            uncovered = length * bound[k] - C[r0, k] - C[r1, k]
+            if uncovered > gap and bound[k] > 0.0:
+                gap = uncovered
+                tm = t0 + (C[r0, k] + 0.5 * uncovered) / bound[k]
+    tm = min(max(tm, t0 + 0.25 * length), t1 - 0.25 * length)
+    for k in range(len(need)):
+        if opened[i, k]:
+            short = max((tm - t0) * bound[k] - C[r0, k], (t1 - tm) * bound[k] - C[r1, k])
+            need[k] = min(cap, max(short * (1.0 + 1e-9) + 1e-12, 1e-12))
         else:
             need[k] = 0.0
-    return widest
+    return tm, widest
 
 
 @njit(cache=True, inline="always")
-def _queue_halves(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, r: int, tm: float, half: float,
+def _queue_halves(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, r: int, tm: float,
                   bound: np.ndarray, tail: int) -> int:
-    """Put the halves of piece i (its midpoint at t = ``tm``, clearances in row r of C) that still have
-    open components at the queue's tail; returns the new tail."""
+    """Put the parts of piece i (cut at t = ``tm``, its clearances in row r of C) that still have open
+    components at the queue's tail; returns the new tail."""
     capacity = len(pieces)
     t0, t1 = pieces[i, 0], pieces[i, 1]
     r0, r1 = int(pieces[i, 2]), int(pieces[i, 3])
     for side in range(2):
         lo_row, hi_row = (r0, r) if side == 0 else (r, r1)
+        length = tm - t0 if side == 0 else t1 - tm
         still = False
         slot = tail % capacity
         for k in range(len(bound)):
-            o = opened[i, k] and C[lo_row, k] + C[hi_row, k] <= half * bound[k]
+            o = opened[i, k] and C[lo_row, k] + C[hi_row, k] <= length * bound[k]
             opened[slot, k] = o
             still = still or o
         if still:
@@ -110,11 +123,9 @@ def prove_arc(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, cb
         i = head % capacity
         head += 1
         t0, t1 = pieces[i, 0], pieces[i, 1]
-        half = 0.5 * (t1 - t0)
-        widest = _midpoint_need(opened, i, C, int(pieces[i, 2]), int(pieces[i, 3]), half, bound, cap, need)
+        tm, widest = _split(opened, i, C, int(pieces[i, 2]), int(pieces[i, 3]), t0, t1, bound, cap, need)
         if widest < min_bound or evals >= max_evals or rows >= len(C) or tail - head + 2 > capacity:
             return False, evals
-        tm = t0 + half
         for j in range(nq):
             mid[j] = q0[j] + tm * (v[j] + 0.5 * tm * acc[j])
         fk(mid, arm[0], ctx[0])
@@ -123,7 +134,7 @@ def prove_arc(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, cb
         evals += 1
         if not clearances_at(ctx, arm, obs, need, padding, fine, C[r]):
             return False, evals
-        tail = _queue_halves(pieces, opened, C, i, r, tm, half, bound, tail)
+        tail = _queue_halves(pieces, opened, C, i, r, tm, bound, tail)
     return True, evals
 
 
