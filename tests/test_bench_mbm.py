@@ -152,8 +152,11 @@ def test_bench_mbm_runs_end_to_end_with_armswarm_and_says_why_peers_are_left_out
                                                                          ("armswarm", "bookshelf_small", "1")]
     assert all(r["found"] == "True" and r["valid"] == "True" and r["ends_ok"] == "True" for r in rows)
     assert all(float(r["time_ms"]) > 0 and int(r["samples"]) > 10 for r in rows)
+    # plan() inside the wall time, the path stage inside plan()
+    assert all(0 < float(r["planner_time_ms"]) < float(r["plan_time_ms"]) < float(r["time_ms"]) for r in rows)
     md = (out / "mbm.md").read_text()
     assert "| all | armswarm | 2 | 2 | 2 (100%) | 0 |" in md
+    assert "Where armswarm's wall time goes" in md
     assert "vamp (vamp is not installed" in md and "699 of 700" in md  # left out, and VAMP's published figures
     assert md in captured.out
 
@@ -190,3 +193,14 @@ def test_make_bench_says_why_when_the_problems_are_missing(tmp_path):
     assert md.startswith("Not run on this machine: MotionBenchMaker problems not found") and not plot and rows == []
     section = run_all._mbm_section(md, plot, 10)
     assert section.startswith("## Paths on MotionBenchMaker") and "problems 1-10 of each" in section
+
+
+def test_the_time_split_is_the_medians_of_each_part():
+    from armswarm.bench.mbm_report import time_split
+
+    rows = [{"system": "armswarm", "time_ms": w, "plan_time_ms": p, "planner_time_ms": q}
+            for w, p, q in [(10.0, 9.0, 5.0), (20.0, 17.0, 10.0), (30.0, 26.0, 2.0)]]
+    rows.append({"system": "vamp", "time_ms": 2.0, "plan_time_ms": math.nan, "planner_time_ms": 0.5})
+    (split,) = time_split(rows)  # vamp has no plan(): left out
+    assert split == {"system": "armswarm", "problems": 3, "wall_ms": 20.0, "scene_ms": 3.0, "path_ms": 5.0,
+                     "rest_ms": 7.0}

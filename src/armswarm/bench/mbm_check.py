@@ -43,6 +43,7 @@ def checked_row(system, problem: MBMProblem, out: dict, checker, goal) -> dict:
         row.update(valid=False, exact_free="", ends_ok="", within_limits="", colliding_samples="", samples=0,
                    max_penetration_mm=math.nan, first_collision="", goal_error_mm=math.nan, goal_rot_error=math.nan)
     row.update(time_ms=out["time_s"] * 1e3, planner_time_ms=out["planner_time_s"] * 1e3,
+               plan_time_ms=out.get("plan_time_s", math.nan) * 1e3,
                length_rad=path_length(path) if path is not None else math.nan,
                waypoints=0 if path is None else len(path), status=out["status"], method=out["method"],
                iterations=out["iterations"], message=out["message"])

@@ -39,6 +39,24 @@ def summarise(rows: Sequence[dict]) -> list[dict]:
     return out
 
 
+def time_split(rows: Sequence[dict]) -> list[dict]:
+    """Per armswarm system (those that report ``plan_time_ms``): the medians over its problems of its wall
+    time and of its parts: reading the scene (the wall time outside ``plan()``), the path stage (search and
+    simplification, ``plan.path_info.time_s``) and the rest of ``plan()`` (the start and goal checks, the
+    worlds, the timing and its proof, the independent re-check, the report)."""
+    out = []
+    for system in dict.fromkeys(r["system"] for r in rows):
+        sel = [r for r in rows if r["system"] == system and math.isfinite(r.get("plan_time_ms", math.nan))
+               and math.isfinite(r["planner_time_ms"])]
+        if not sel:
+            continue
+        wall, whole, path = (np.array([r[k] for r in sel]) for k in ("time_ms", "plan_time_ms", "planner_time_ms"))
+        out.append({"system": system, "problems": len(sel), "wall_ms": float(np.median(wall)),
+                    "scene_ms": float(np.median(wall - whole)), "path_ms": float(np.median(path)),
+                    "rest_ms": float(np.median(whole - path))})
+    return out
+
+
 def _ms(x: float) -> str:
     return "-" if not math.isfinite(x) else f"{x:.3f}" if x < 1 else f"{x:.1f}" if x < 100 else f"{x:.0f}"
 
@@ -68,6 +86,18 @@ def markdown(rows: Sequence[dict], left_out: Mapping[str, str] | None = None, ti
               "published figures). Path length: joint-space, rad, over valid paths. The order of the systems "
               "is shuffled (seeded) from problem to problem.", ""]
     parts.append(summary_table(summarise(rows)) if rows else "(no rows)")
+    split = time_split(rows)
+    if split:
+        parts += ["", "Where armswarm's wall time goes (medians over the problems, so the parts need not add up "
+                  "to the whole): reading the scene message (`Scene.from_moveit`), the path stage (the compiled "
+                  "RRT-Connect and simplification, every segment proven as it goes) and the rest of `plan()` (its "
+                  "collision worlds, the start and goal checks, the timing and its proof, the independent re-check "
+                  "of the goal, the report).", ""]
+        parts.append(markdown_table(
+            ("system", "problems", "median wall (ms)", "reading the scene (ms)", "path stage (ms)",
+             "rest of plan() (ms)"),
+            ([s["system"], s["problems"], _ms(s["wall_ms"]), _ms(s["scene_ms"]), _ms(s["path_ms"]),
+              _ms(s["rest_ms"])] for s in split), left=1))
     bad = [r for r in rows if r["found"] and not r["valid"]]
     if bad:
         parts += ["", "Returned paths the exact checker refused:", ""]

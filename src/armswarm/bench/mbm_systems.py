@@ -80,7 +80,7 @@ class ArmswarmSystem:
         elapsed = time.perf_counter() - t0
         info = p.path_info
         return {"path": p.path if p.success else None, "time_s": elapsed, "status": p.status,
-                "planner_time_s": math.nan if info is None else info.time_s,
+                "planner_time_s": math.nan if info is None else info.time_s, "plan_time_s": p.time_s,
                 "iterations": "" if info is None else info.iterations, "method": "" if info is None else info.method,
                 "message": "" if p.success else p.message, "tol": p.tol, "rot_tol": p.rot_tol or 0.01,
                 "frame": self.robot.tip}
