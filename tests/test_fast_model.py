@@ -413,6 +413,25 @@ def test_hull_clearance_is_a_tight_lower_bound_for_capsule_arms():
             np.testing.assert_allclose(fast[positive], exact[positive], atol=1e-5 * robot.reach, err_msg=name)
 
 
+def test_the_minimum_clearance_skips_only_components_that_cannot_set_it(arm):
+    """min_clearances (branch and bound over the components) is the minimum of every component computed in
+    full (GJK to convergence on each), on random configurations and near contact, with and without padding.
+    In contact both are negative (GJK measures no depth: its bound there depends on where it started)."""
+    rng = np.random.default_rng(5)
+    for padding in (0.0, 0.02 * arm.reach):
+        world = arm.collision_world(_cluttered_scene(arm), padding=padding)
+        fast = world.fast
+        Q = np.concatenate([rng.uniform(arm.lower, arm.upper, size=(100, arm.nq)), _near_contact(arm, world, rng, 30)])
+        Q = np.ascontiguousarray(Q)
+        every = kernels.clearances(Q, fast.arm, fast.obs, np.inf, fast.padding, np.inf).min(axis=1)
+        found = fast.moving_clearance(Q)
+        apart = every > 0
+        # the same within GJK's convergence (24 iterations at most, each from where the last query left it)
+        np.testing.assert_allclose(found[apart], every[apart], atol=1e-6 * arm.reach, rtol=1e-3)
+        assert np.all(found[~apart] <= 0)
+        assert apart.sum() >= 10 and (~apart).sum() >= 10  # both kinds of configuration
+
+
 def test_gjk_closest_point_of_a_triangle_with_a_repeated_vertex():
     """A triangle with a repeated vertex (GJK can add a point twice below its tolerance) is its segment;
     the edge branches once divided by the zero |ab|^2 before the degenerate case was reached."""

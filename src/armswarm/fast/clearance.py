@@ -189,3 +189,31 @@ def clearances(Q: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float
         fk(Q[s], arm[0], ctx[0])
         clearances_at(ctx, arm, obs, need, padding, fine, out[s], False)
     return out
+
+
+@njit(cache=True)
+def min_clearances(Q: np.ndarray, arm: tuple, obs: tuple, padding: float) -> np.ndarray:
+    """(S, nq) configurations -> (S,) the smallest component clearance of each, GJK run to convergence on
+    the hulls: :func:`clearances` uncapped, then its minimum, without computing the components that
+    cannot be it. The sphere covers bound every component first (no GJK); then, lowest bound first,
+    each component is computed only as far as the smallest found so far (in full once that is a contact),
+    until the next bound is no lower (a component at least that far away cannot set the minimum)."""
+    ncomp = len(arm[6]) + len(arm[7])
+    out = np.full(len(Q), _INF)
+    ctx = context(arm, obs)
+    need, bounds, exact = np.empty(ncomp), np.empty(ncomp), np.empty(ncomp)
+    for s in range(len(Q)):
+        fk(Q[s], arm[0], ctx[0])
+        need[:] = _INF
+        clearances_at(ctx, arm, obs, need, padding, -_INF, bounds, False)  # spheres only (a GJK below -inf: never)
+        best = _INF
+        need[:] = 0.0
+        for k in np.argsort(bounds):
+            if bounds[k] >= best:
+                break
+            need[k] = best if best > 0.0 else _INF  # a contact's depth: computed in full, as clearances() does
+            clearances_at(ctx, arm, obs, need, padding, _INF, exact, False)
+            need[k] = 0.0
+            best = min(best, exact[k])
+        out[s] = best
+    return out

@@ -28,7 +28,7 @@ over these proofs are in :mod:`armswarm.fast.planning`.
 
 from __future__ import annotations
 
-from .clearance import clearances, clearances_at, context, fixed_clearance
+from .clearance import clearances, clearances_at, context, fixed_clearance, min_clearances
 from .distance import (
     GJK_ITERATIONS,
     GJK_REL_TOL,
@@ -75,6 +75,7 @@ __all__ = [
     "BODY_JOINT", "BODY_ROUNDING", "BODY_S0", "BODY_S1", "BODY_WIDTH", "BOX", "CAPSULE", "CYLINDER", "GJK_ITERATIONS",
     "GJK_REL_TOL", "OBS_BALL", "OBS_KIND", "OBS_POS", "OBS_ROT", "OBS_ROUNDING", "OBS_SIZE", "OBS_WIDTH", "POLYTOPE",
     "SPHERE", "clearances", "clearances_at", "context", "fixed_clearance", "fk", "gjk", "joint_placements",
+    "min_clearances",
     "point_distance", "proof_work", "prove_arc", "prove_arcs", "prove_segment", "prove_segments", "rng_next",
     # private, tested on their own (tests/test_fast_model.py)
     "_body_support", "_closest_on_triangle", "_obstacle_support",

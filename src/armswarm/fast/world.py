@@ -172,7 +172,7 @@ class FastWorld:
         Q = np.ascontiguousarray(np.atleast_2d(np.asarray(Q, dtype=float)))
         if self.n_components == 0:
             return np.full(len(Q), np.inf)
-        return kernels.clearances(Q, self._arm, self.obs, np.inf, self.padding, np.inf).min(axis=1)
+        return kernels.min_clearances(Q, self._arm, self.obs, self.padding)
 
     def free(self, Q: np.ndarray) -> np.ndarray:
         """(S, nq) -> (S,) True where the fast model proves the configuration collision-free (each
