@@ -620,6 +620,25 @@ def test_planned_paths_are_free_on_a_separately_built_exact_model(name):
     assert fast >= 1
 
 
+@pytest.mark.parametrize("name", ["planar5", "panda", "ur5", "handmade"])
+def test_proven_segments_near_obstacles_are_free_on_a_separately_built_model(name):
+    """Segments the fast model proves, between free configurations near contact (short ones and long ones),
+    sampled densely on a separately built exact model: never a collision."""
+    robot = _robot(name)
+    scene = _cluttered_scene(robot)
+    world, check = robot.collision_world(scene), _fresh_copy(robot)
+    rng = np.random.default_rng(12)
+    near = _near_contact(robot, world, rng, 60)
+    near = near[~robot.in_collision(near, scene)]
+    A = near[rng.integers(len(near), size=120)]
+    B = np.clip(A + rng.normal(size=A.shape) * rng.choice([0.05, 0.3, 1.0], size=(len(A), 1)),
+                robot.lower, robot.upper)
+    proven, _ = world.fast.prove(A, B)
+    assert proven.sum() >= 20, (name, int(proven.sum()))
+    dense = np.concatenate([_dense(np.array([a, b])) for a, b in zip(A[proven], B[proven])])
+    assert not check.in_collision(dense, scene).any(), name
+
+
 def _segment_arm():
     """planar5 and a box that the straight arm sweeps through when its first joint turns from -1 to 1 rad."""
     robot = _robot("planar5")

@@ -34,6 +34,22 @@ def test_fast_first_answers_equal_coal_everywhere(mbm_panda, cage, rng):
     assert [world.collides(q) for q in Q[:60]] == list(exact[:60])
 
 
+def test_sample_verdicts_are_the_fast_models_and_each_sample_is_checked_once(mbm_panda, cage, rng, monkeypatch):
+    world = CollisionWorld(mbm_panda, cage)  # a world of its own: no verdicts kept yet
+    samples = mbm_panda.uniform_samples[0]
+    first = rng.choice(len(samples), 60, replace=False)
+    verdicts = world.samples_proven_free(first)
+    np.testing.assert_array_equal(verdicts, world.fast.free(samples[first]))
+    assert verdicts.any() and not verdicts.all()
+    checked = []
+    free = world.fast.free
+    monkeypatch.setattr(world.fast, "free", lambda Q: checked.append(len(Q)) or free(Q))
+    again = np.concatenate([first[:30], rng.choice(len(samples), 20, replace=False)])
+    np.testing.assert_array_equal(world.samples_proven_free(again), free(samples[again]))
+    new = len(np.setdiff1d(again, first))
+    assert checked == ([new] if new else [])  # only the samples not met before, in one call
+
+
 @pytest.mark.parametrize("padding", [0.0, 0.02])
 def test_light_checks_equal_the_full_world_model(mbm_panda, cage, rng, padding):
     """A world checks a few configurations pair by pair with coal before its Pinocchio model exists; the

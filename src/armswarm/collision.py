@@ -425,6 +425,19 @@ class CollisionWorld:
             return np.zeros(len(Q), dtype=bool)
         return fast.free(Q)
 
+    def samples_proven_free(self, indices: np.ndarray) -> np.ndarray:
+        """(len(indices),) True where the fast model proves ``robot.uniform_samples[indices]`` free
+        (:meth:`proven_free`); each sample is checked once per world and its answer kept (the samples and the
+        world never change), so plan after plan in one scene checks only the samples it has not met yet."""
+        known = self.__dict__.get("_sample_verdicts")
+        if known is None:  # -1: not checked yet, 0: not proven free, 1: proven free
+            known = np.full(len(self.robot.uniform_samples[0]), -1, dtype=np.int8)
+            self._sample_verdicts = known
+        todo = indices[known[indices] < 0]
+        if len(todo):
+            known[todo] = self.proven_free(self.robot.uniform_samples[0][todo])
+        return known[indices] == 1
+
     def with_margin(self, margin: float) -> CollisionWorld:
         """The same robot and scene with another security ``margin`` (the robot's cached world)."""
         return self.robot.collision_world(self.scene, self_collision=self.self_collision, margin=margin,

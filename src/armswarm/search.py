@@ -318,8 +318,9 @@ def _seed_batches(problem: Problem, rng: np.random.Generator, nearest: np.ndarra
 def _nearest_free_samples(problem: Problem, count: int) -> np.ndarray:
     """The ``count`` free samples of the search world (``robot.uniform_samples``) whose tips are nearest
     the goal (goal cost). With a fast model, the samples are checked nearest first on it, a few batches
-    at most (a sample it cannot prove free is skipped: seeds need not be complete); else all of them
-    on the exact geometry, once per world (``world.free_samples``)."""
+    at most, each sample once per world (``world.samples_proven_free``; a sample it cannot prove free is
+    skipped: seeds need not be complete); else all of them on the exact geometry, once per world
+    (``world.free_samples``)."""
     goal, world = problem.goal, problem.search
     fast = world.fast
     samples, poses = world.robot.uniform_samples if fast is not None else world.free_samples()
@@ -333,8 +334,8 @@ def _nearest_free_samples(problem: Problem, count: int) -> np.ndarray:
         return samples[order[:count]]
     found: list[np.ndarray] = []
     for start in range(0, min(len(order), NEAR_SEED_CHECKS * count), 2 * count):
-        batch = samples[order[start:start + 2 * count]]
-        found.extend(batch[world.proven_free(batch)])
+        batch = order[start:start + 2 * count]
+        found.extend(samples[batch[world.samples_proven_free(batch)]])
         if len(found) >= count:
             break
     return np.array(found[:count]).reshape(-1, problem.robot.nq)
