@@ -283,3 +283,34 @@ def test_obstacles_beyond_the_arms_reach_are_left_out_and_the_rest_is_exact():
     assert robot.workspace_radius == pytest.approx(50.0)
     p = aw.plan(robot, (22, 22), aw.Scene((*far, *aw.paper_scene(2))), seed=0, path=False)
     assert p.success
+
+
+def test_plain_lists_and_arrays_make_the_same_obstacles_and_the_same_refusals(rng):
+    """Scenes read plain Python numbers without numpy (the common case, quicker); the same obstacles and the
+    same errors as the arrays' checked path, at the edges of what is allowed too."""
+    import pinocchio as pin
+
+    for _ in range(20):
+        R = pin.Quaternion(*rng.normal(size=4)).normalized().matrix()
+        center, size = rng.uniform(-1, 1, 3), rng.uniform(0.1, 1, 3)
+        plain = aw.Box(size.tolist(), center.tolist(), rotation=R.tolist(), name="b")
+        assert plain == aw.Box(size, center, rotation=R, name="b")
+        assert plain.pieces()[0][1].isApprox(aw.Box(size, center, rotation=R).pieces()[0][1])
+        assert aw.Cylinder(0.2, 0.5, center.tolist(), rotation=R.tolist()) == aw.Cylinder(
+            np.float64(0.2), np.float64(0.5), center, rotation=R)
+    near = np.eye(3)
+    near[0, 0] += 5e-6  # within the orthonormality tolerance: kept as given
+    assert aw.Box([1, 1, 1], rotation=near.tolist()).rotation == aw.Box([1, 1, 1], rotation=near).rotation
+    bad = np.eye(3)
+    bad[0, 1] = 1e-3  # not a rotation: refused alike
+    flipped = np.diag([1.0, 1.0, -1.0])  # a reflection
+    for rotation in (bad, flipped):
+        with pytest.raises(aw.SceneError) as from_list:
+            aw.Box([1, 1, 1], rotation=rotation.tolist())
+        with pytest.raises(aw.SceneError) as from_array:
+            aw.Box([1, 1, 1], rotation=rotation)
+        assert str(from_list.value) == str(from_array.value)
+    for value in ([1.0, float("nan"), 0.0], [1.0, 2e6, 0.0], [1, True, 0], [1.0, 2.0], [10**400, 0, 0]):
+        with pytest.raises(aw.SceneError) as from_list:
+            aw.Box([1, 1, 1], value)
+        assert "Box center" in str(from_list.value)
