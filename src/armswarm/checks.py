@@ -73,15 +73,34 @@ def short_repr(value: Any, limit: int = 200) -> str:
     return text if len(text) <= limit else f"{text[:limit - 40]}... ({len(text):,} characters)"
 
 
-_PLAIN_NUMBERS = (float, int)  # exact types: bool (an int subclass) is not among them
+PLAIN_NUMBERS = (float, int)  # exact types: bool (an int subclass) is not among them
 
 
 def _plain(value: Any) -> bool:
     """True for a list or tuple of plain Python numbers, or of such lists (one level deep)."""
     if type(value) not in (tuple, list):
         return False
-    return all(type(v) in _PLAIN_NUMBERS or (type(v) in (tuple, list) and all(type(w) in _PLAIN_NUMBERS for w in v))
+    return all(type(v) in PLAIN_NUMBERS or (type(v) in (tuple, list) and all(type(w) in PLAIN_NUMBERS for w in v))
                for v in value)
+
+
+def plain_floats(value: Any, n: int, bound: float = math.inf) -> tuple[float, ...] | None:
+    """``value`` as ``n`` floats when it is a list or tuple of ``n`` plain Python numbers (int or float, not
+    bool), each finite and within +-``bound``: a scene's or a message's common case, read without numpy's
+    per-call cost (a few microseconds, for three numbers most of the work); else None, and the caller's
+    checked path decides and words the error."""
+    if type(value) not in (list, tuple) or len(value) != n:
+        return None
+    try:
+        out = tuple([float(v) for v in value if type(v) in PLAIN_NUMBERS])
+    except OverflowError:  # an int beyond float range
+        return None
+    if len(out) != n:
+        return None
+    for v in out:
+        if not abs(v) <= bound:  # NaN and inf fail the comparison
+            return None
+    return out
 
 
 def _holds_bool(value: list | tuple) -> bool:

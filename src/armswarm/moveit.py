@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from .checks import scene_file_text
+from .checks import plain_floats, scene_file_text
 from .checks import short_repr as _short
 from .errors import SceneError
 
@@ -57,7 +57,6 @@ Rotation = tuple[tuple[float, float, float], tuple[float, float, float], tuple[f
 Pose = tuple[Rotation, tuple[float, float, float]]  # (rotation, position) in plain floats
 _IDENTITY: Rotation = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 _ORIGIN = (0.0, 0.0, 0.0)
-_PLAIN_NUMBERS = (float, int)  # exact types: bool (an int subclass) is not among them
 
 
 def _numbers(value: Any, count: int, what: str, keys: str) -> tuple[float, ...]:
@@ -68,12 +67,8 @@ def _numbers(value: Any, count: int, what: str, keys: str) -> tuple[float, ...]:
             raise SceneError(f"{what} needs the fields {', '.join(keys)}; missing {', '.join(missing)} in "
                              f"{_short(value)}")
         value = [value[k] for k in keys]
-    if type(value) in (list, tuple) and len(value) == count and all(type(v) in _PLAIN_NUMBERS for v in value):
-        try:
-            out = tuple(float(v) for v in value)  # a message's common case, without numpy's per-call cost
-        except OverflowError:  # an int beyond float range
-            out = ()
-    else:
+    out = plain_floats(value, count)  # a message's common case, without numpy's per-call cost
+    if out is None:
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError):
@@ -144,8 +139,9 @@ def _shape(kind: Any, dimensions: Any, pose: Pose, name: str, what: str) -> dict
                          "(shape_msgs/SolidPrimitive 1, 2, 3)")
     layout = {"box": "[x, y, z] (full side lengths)", "sphere": "[radius]", "cylinder": "[height, radius]"}
     listed = dimensions if isinstance(dimensions, (list, tuple)) else [dimensions]
-    if all(type(v) is float for v in listed):
-        dims = [float(v) for v in listed]  # the common case, without numpy's per-call cost
+    plain = plain_floats(listed, len(listed))  # the common case, without numpy's per-call cost
+    if plain is not None:
+        dims = list(plain)
     else:
         try:
             dims = [float(v) for v in np.asarray(listed, dtype=float).reshape(-1)]

@@ -45,25 +45,9 @@ def _numbers(value: Any, what: str, expected: str) -> np.ndarray:
 _short = checks.short_repr
 
 
-_PLAIN_NUMBERS = (float, int)  # exact types: bool (an int subclass) is not among them
-
-
 def _plain_floats(value: Any, n: int) -> tuple[float, ...] | None:
-    """``value`` as ``n`` floats when it is a list or tuple of ``n`` plain Python numbers within
-    :data:`MAX_COORDINATE` (a scene's common case, read without numpy's per-call cost); else None, and
-    the checked path decides (and words the error)."""
-    if type(value) not in (list, tuple) or len(value) != n:
-        return None
-    try:
-        out = tuple([float(v) for v in value if type(v) in _PLAIN_NUMBERS])
-    except OverflowError:  # an int beyond float range
-        return None
-    if len(out) != n:
-        return None
-    for v in out:
-        if not abs(v) <= MAX_COORDINATE:  # NaN and inf fail the comparison
-            return None
-    return out
+    """:func:`checks.plain_floats` within :data:`MAX_COORDINATE`."""
+    return checks.plain_floats(value, n, MAX_COORDINATE)
 
 
 def vec3(value: Any, what: str) -> Vec3:
@@ -84,8 +68,9 @@ def _name(value: Any) -> str:
 
 
 _EYE3 = np.eye(3)
-_ORTHONORMAL_TOL = 1e-6 + 1e-5 * _EYE3  # np.allclose(R R^T, I, atol=1e-6)'s bounds, without its overhead
-_PLAIN_TOL = (1e-6, 1e-6 + 1e-5)  # the same bounds off and on the diagonal
+_ORTHONORMAL_ATOL, _ORTHONORMAL_RTOL = 1e-6, 1e-5  # np.allclose(R R^T, I, atol=1e-6)'s bounds, without its overhead
+_ORTHONORMAL_TOL = _ORTHONORMAL_ATOL + _ORTHONORMAL_RTOL * _EYE3
+_PLAIN_TOL = (_ORTHONORMAL_ATOL, _ORTHONORMAL_ATOL + _ORTHONORMAL_RTOL)  # the same bounds off and on the diagonal
 
 
 def _plain_rotation(value: Any) -> Mat3 | None:
@@ -131,7 +116,7 @@ def _rotation(value: Any) -> Mat3:
 
 
 def _positive(value: Any, what: str) -> float:
-    if type(value) in _PLAIN_NUMBERS and 0 < value <= MAX_COORDINATE:  # the common case, without numpy
+    if type(value) in checks.PLAIN_NUMBERS and 0 < value <= MAX_COORDINATE:  # the common case, without numpy
         return float(value)
     arr = _numbers(value, what, "a finite number > 0")
     if arr.shape != ():

@@ -159,8 +159,9 @@ class FastWorld:
         return C.min(axis=1) if C.shape[1] else np.full(len(C), self.cap)
 
     def hull_clearance(self, Q: np.ndarray) -> np.ndarray:
-        """(S, nq) -> (S,) the clearance of the robot's convex hulls (GJK run to convergence on every
-        pair, no cap): a lower bound on the exact clearance, equal to the hulls' own within 1e-7."""
+        """(S, nq) -> (S,) the clearance of the robot's convex hulls (GJK run to convergence, no cap, on
+        the pairs that can set it: :func:`~armswarm.fast.clearance.min_clearances`): a lower bound on the
+        exact clearance, equal to the hulls' own within GJK's tolerance."""
         Q = np.ascontiguousarray(np.atleast_2d(np.asarray(Q, dtype=float)))
         if self.blocked:
             return np.full(len(Q), -np.inf)
