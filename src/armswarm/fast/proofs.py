@@ -73,7 +73,7 @@ def _split(opened: np.ndarray, i: int, C: np.ndarray, r0: int, r1: int, t0: floa
 
 
 @njit(cache=True, inline="always")
-def _queue_halves(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, r: int, tm: float,
+def _queue_parts(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, r: int, tm: float,
                   bound: np.ndarray, tail: int) -> int:
     """Put the parts of piece i (cut at t = ``tm``, its clearances in row r of C) that still have open
     components at the queue's tail; returns the new tail."""
@@ -134,7 +134,7 @@ def prove_arc(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, cb
         evals += 1
         if not clearances_at(ctx, arm, obs, need, padding, fine, C[r]):
             return False, evals
-        tail = _queue_halves(pieces, opened, C, i, r, tm, bound, tail)
+        tail = _queue_parts(pieces, opened, C, i, r, tm, bound, tail)
     return True, evals
 
 
