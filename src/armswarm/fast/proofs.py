@@ -147,11 +147,11 @@ def prove_segment(a: np.ndarray, b: np.ndarray, ca: np.ndarray, cb: np.ndarray, 
 
 
 @njit(cache=True)
-def prove_arcs(Q0: np.ndarray, V: np.ndarray, ACC: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float,
-               fine: float, min_bound: float, max_evals: int) -> tuple:
-    """Prove each arc Q0[i] + V[i] t + ACC[i] t^2 / 2, t in [0, 1] (:func:`prove_arc`): ((K,) bool, points)."""
+def _prove_each(Q0: np.ndarray, V: np.ndarray, ACC: np.ndarray, ends: np.ndarray, arm: tuple, obs: tuple, cap: float,
+                padding: float, fine: float, min_bound: float, max_evals: int) -> tuple:
+    """Prove each arc Q0[i] + V[i] t + ACC[i] t^2 / 2, t in [0, 1], ending at ``ends[i]`` (:func:`prove_arc`;
+    an arc whose end collides is not proven): ((K,) bool, points evaluated)."""
     work = proof_work(arm, obs, max_evals)
-    ends = Q0 + V + 0.5 * ACC
     ca, cb = clearances(Q0, arm, obs, cap, padding, fine), clearances(ends, arm, obs, cap, padding, fine)
     out = np.zeros(len(Q0), dtype=np.bool_)
     total = 2 * len(Q0)
@@ -166,18 +166,15 @@ def prove_arcs(Q0: np.ndarray, V: np.ndarray, ACC: np.ndarray, arm: tuple, obs: 
 
 
 @njit(cache=True)
+def prove_arcs(Q0: np.ndarray, V: np.ndarray, ACC: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float,
+               fine: float, min_bound: float, max_evals: int) -> tuple:
+    """Prove each arc Q0[i] + V[i] t + ACC[i] t^2 / 2, t in [0, 1] (:func:`prove_arc`): ((K,) bool, points)."""
+    return _prove_each(Q0, V, ACC, Q0 + V + 0.5 * ACC, arm, obs, cap, padding, fine, min_bound, max_evals)
+
+
+@njit(cache=True)
 def prove_segments(A: np.ndarray, B: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float,
                    fine: float, min_bound: float, max_evals: int) -> tuple:
-    """Prove each segment A[i] -> B[i]: ((K,) bool, points evaluated)."""
-    work = proof_work(arm, obs, max_evals)
-    ca, cb = clearances(A, arm, obs, cap, padding, fine), clearances(B, arm, obs, cap, padding, fine)
-    out = np.zeros(len(A), dtype=np.bool_)
-    total = 2 * len(A)
-    for i in range(len(A)):
-        if ca[i].min() <= 0.0 or cb[i].min() <= 0.0:
-            continue
-        ok, evals = prove_segment(A[i], B[i], ca[i], cb[i], arm, obs, cap, padding, fine, min_bound,
-                                  max_evals, work)
-        out[i] = ok
-        total += evals
-    return out, total
+    """Prove each segment A[i] -> B[i] (:func:`prove_segment`: the arc A + (B - A) t, its end B itself):
+    ((K,) bool, points evaluated)."""
+    return _prove_each(A, B - A, np.zeros_like(A), B, arm, obs, cap, padding, fine, min_bound, max_evals)
