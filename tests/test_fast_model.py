@@ -515,12 +515,12 @@ def test_sphere_covers_and_hulls_contain_the_bodies(arm):
 
 def test_hill_climbing_finds_each_hulls_support(arm):
     """GJK's bound is only valid with the true support point: on a large hull the kernels hill-climb over its
-    edges from the last vertex found; from any start vertex it must reach the maximum over all the vertices."""
+    edges from the last vertex found for that pair; from any start vertex it must reach the maximum over all the vertices."""
     J, B, _, HV, ADJS, ADJ = arm.fast_arm.arm[:6]
     rng = np.random.default_rng(10)
     T = np.zeros((len(J) + 1, 3, 4))
     kernels.fk(rng.uniform(np.maximum(arm.lower, -3), np.minimum(arm.upper, 3)), J, T)
-    warm = B[:, kernels.BODY_H0].astype(np.int64)
+    warm = np.zeros((1, 2), dtype=np.int64)  # one pair's starts: (this body's, its partner's)
     climbed = 0
     for g in range(len(B)):
         h0, h1 = int(B[g, kernels.BODY_H0]), int(B[g, kernels.BODY_H1])
@@ -529,8 +529,9 @@ def test_hill_climbing_finds_each_hulls_support(arm):
         world_vertices = HV[h0:h1] @ R.T + p
         climbed += h1 - h0 > 16
         for d in rng.normal(size=(60, 3)):
-            warm[g] = rng.integers(h0, h1)
-            x = np.array(kernels._body_support(T, B, g, HV, ADJS, ADJ, warm, d[0], d[1], d[2]))
+            side = int(rng.integers(2))
+            warm[0, side] = rng.integers(h0, h1)
+            x = np.array(kernels._body_support(T, B, g, HV, ADJS, ADJ, warm, 0, side, d[0], d[1], d[2]))
             best = (world_vertices @ d).max() + B[g, kernels.BODY_ROUNDING] * np.linalg.norm(d)
             assert x @ d >= best - 1e-12 * max(1.0, abs(best)), (arm.name, g)
     if arm.has_meshes:

@@ -89,17 +89,19 @@ def _body_body(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndarray,
 @njit(cache=True)
 def context(arm: tuple, obs: tuple) -> tuple:
     """Scratch for :func:`clearances_at`: (joint placements (nj + 1, 3, 4), GJK's simplex rows (12, 3),
-    each body's last support vertex (hill climbing), world sphere centres (S, 3), the configuration
-    number each body's centres are for, the current configuration's number (1,), each pair's last
-    separating direction (bodies x obstacles, then self pairs: GJK's first guess))."""
-    B = arm[1]
-    nb = len(B)
-    warm = np.empty(nb, dtype=np.int64)
+    each pair's last support vertices (hill climbing's starts: the body's, then the other body's), world
+    sphere centres (S, 3), the configuration number each body's centres are for, the current
+    configuration's number (1,), each pair's last separating direction (GJK's first guess)); a pair's
+    rows: bodies x obstacles, then the self pairs."""
+    B, pairs = arm[1], arm[7]
+    nb, no = len(B), len(obs[0])
+    warm = np.empty((nb * no + len(pairs), 2), dtype=np.int64)
     for g in range(nb):
-        warm[g] = int(B[g, BODY_H0])
+        warm[g * no:(g + 1) * no, 0] = int(B[g, BODY_H0])
+    for k in range(len(pairs)):
+        warm[nb * no + k, 0], warm[nb * no + k, 1] = int(B[pairs[k, 0], BODY_H0]), int(B[pairs[k, 1], BODY_H0])
     return (np.empty((len(arm[0]) + 1, 3, 4)), np.empty((12, 3)), warm, np.empty((len(arm[2]), 3)),
-            np.full(nb, -1, dtype=np.int64), np.zeros(1, dtype=np.int64),
-            np.zeros((nb * len(obs[0]) + len(arm[7]), 3)))
+            np.full(nb, -1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros((nb * no + len(pairs), 3)))
 
 
 @njit(cache=True)

@@ -119,11 +119,11 @@ def _obstacle_support(O: np.ndarray, o: int, PV: np.ndarray, PVI: np.ndarray, dx
 
 @njit(cache=True, inline="always")
 def _body_support(T: np.ndarray, B: np.ndarray, g: int, HV: np.ndarray, ADJS: np.ndarray, ADJ: np.ndarray,
-                  warm: np.ndarray, dx: float, dy: float, dz: float) -> tuple:
+                  warm: np.ndarray, slot: int, side: int, dx: float, dy: float, dz: float) -> tuple:
     """Support point of body g's rounded hull (vertices in its joint's frame) in world direction d: the
-    vertex of largest dot product, by hill climbing over the hull's edges from the last one found
-    (``warm[g]``; a local maximum of a linear function on a convex polytope is global), or by a scan
-    for small hulls."""
+    vertex of largest dot product, by hill climbing over the hull's edges from the one this pair found
+    last (``warm[slot, side]``: a pair's direction changes little from one query to the next; a local
+    maximum of a linear function on a convex polytope is global), or by a scan for small hulls."""
     j = int(B[g, BODY_JOINT])
     if j < 0:
         lx, ly, lz = dx, dy, dz
@@ -139,7 +139,7 @@ def _body_support(T: np.ndarray, B: np.ndarray, g: int, HV: np.ndarray, ADJS: np
             if v > best:
                 best, bi = v, k
     else:
-        bi = warm[g]
+        bi = warm[slot, side]
         best = HV[bi, 0] * lx + HV[bi, 1] * ly + HV[bi, 2] * lz
         moved = True
         while moved:
@@ -149,7 +149,7 @@ def _body_support(T: np.ndarray, B: np.ndarray, g: int, HV: np.ndarray, ADJS: np
                 v = HV[k, 0] * lx + HV[k, 1] * ly + HV[k, 2] * lz
                 if v > best:
                     best, bi, moved = v, k, True
-        warm[g] = bi
+        warm[slot, side] = bi
     x, y, z = transform_point(T, j, HV[bi, 0], HV[bi, 1], HV[bi, 2])
     rounding = B[g, BODY_ROUNDING]
     if rounding > 0.0:
@@ -290,9 +290,9 @@ def gjk(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndarray, slot: 
         if vv <= 0.0:
             return best if best < 0.0 else 0.0
         # w = s_A(-v) - s_B(v), a point of the difference A - B
-        sx, sy, sz = _body_support(T, B, g, HV, ADJS, ADJ, warm, -vx, -vy, -vz)
+        sx, sy, sz = _body_support(T, B, g, HV, ADJS, ADJ, warm, slot, 0, -vx, -vy, -vz)
         if h >= 0:
-            tx, ty, tz = _body_support(T, B, h, HV, ADJS, ADJ, warm, vx, vy, vz)
+            tx, ty, tz = _body_support(T, B, h, HV, ADJS, ADJ, warm, slot, 1, vx, vy, vz)
         else:
             tx, ty, tz = _obstacle_support(O, o, PV, PVI, vx, vy, vz)
         wx, wy, wz = sx - tx, sy - ty, sz - tz
