@@ -279,11 +279,12 @@ def test_the_handmade_arm_has_what_it_is_meant_to_test():
 
 
 # ----------------------------------------------------------------------------- b. never free where coal collides
-def _check_lower_bounds(robot: aw.Robot, world, Q: np.ndarray) -> dict:
-    """Every fast clearance <= coal's distance of its component (less the padding for body-obstacle ones) where
-    coal's is positive, never positive where coal's is not; and coal's collisions are never proven free."""
+def _check_lower_bounds(robot: aw.Robot, world, Q: np.ndarray, C: np.ndarray | None = None) -> dict:
+    """Every fast clearance (``C``, default ``world.fast.clearances(Q)``) <= coal's distance of its component
+    (less the padding for body-obstacle ones) where coal's is positive, never positive where coal's is not; and
+    coal's collisions are never proven free."""
     arm = robot.fast_arm
-    C = world.fast.clearances(Q)
+    C = world.fast.clearances(Q) if C is None else C
     exact = _coal_components(robot, world, Q, C)
     padded = exact.copy()
     padded[:, : len(arm.moving)] -= world.padding
@@ -321,6 +322,31 @@ def test_fast_clearances_are_lower_bounds_on_coal(arm):
     Q = np.concatenate([rng.uniform(arm.lower, arm.upper, size=(60, arm.nq)), _near_contact(arm, padded, rng, 30)])
     stats = _check_lower_bounds(arm, padded, Q)
     assert stats["hit"] >= 15 and stats["free"] >= 15, stats
+
+
+def test_clearances_computed_as_far_as_asked_are_bounded_by_coal(arm):
+    """clearances_at computes each component only as far as its need; it may report more than the need where
+    that came free (two balls farther apart than it: their distance), never more than coal's distance, and never
+    less than the full computation, the need or the GJK threshold (what it was asked, at its cheapest)."""
+    world = arm.collision_world(_cluttered_scene(arm))
+    fast = world.fast
+    rng = np.random.default_rng(7)
+    Q = np.ascontiguousarray(np.concatenate([rng.uniform(arm.lower, arm.upper, size=(100, arm.nq)),
+                                             _near_contact(arm, world, rng, 40)]))
+    full = kernels.clearances(Q, fast.arm, fast.obs, np.inf, fast.padding, np.inf)
+    ctx = kernels.context(fast.arm, fast.obs)
+    C = np.empty_like(full)
+    need = rng.choice([1e-4, 0.01, 0.05, 0.3], size=full.shape) * arm.reach * rng.uniform(0.5, 1.0, size=full.shape)
+    for s, q in enumerate(Q):
+        kernels.fk(q, fast.arm[0], ctx[0])
+        kernels.clearances_at(ctx, fast.arm, fast.obs, need[s], fast.padding, fast.fine, C[s], False)
+    apart = full > 0
+    floor = np.minimum(np.minimum(full, need), fast.fine)
+    assert np.all(C[apart] >= floor[apart] - 1e-6 * arm.reach)
+    assert np.all(C[~apart] <= 0)
+    assert np.mean(C > 1.5 * need) > 0.1  # the free values beyond the need are there
+    stats = _check_lower_bounds(arm, world, Q, C)
+    assert stats["hit"] >= 20 and stats["free"] >= 40, stats
 
 
 def test_without_self_collision_the_bodies_alone_are_bounded():

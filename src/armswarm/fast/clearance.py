@@ -39,10 +39,10 @@ def _body_obstacle(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndar
                    stamp: np.ndarray, now: int, B: np.ndarray, SPH: np.ndarray, HV: np.ndarray, ADJS: np.ndarray,
                    ADJ: np.ndarray, O: np.ndarray, PV: np.ndarray, PVI: np.ndarray, PN: np.ndarray,
                    PNI: np.ndarray, g: int, o: int, d: float, best: float, fine: float) -> float:
-    """min(best, lower bound on the distance of body g to obstacle o), its ball ``d`` from it: the
-    sphere cover, GJK on the hull when those come within ``fine`` (module docstring)."""
+    """A lower bound on the distance of body g to obstacle o, its ball ``d`` from it: the sphere cover,
+    GJK on the hull when that is below ``best`` and ``fine`` (module docstring)."""
     _world_spheres(T, W, stamp, now, B, SPH, g)
-    m = _INF
+    m = _INF if B[g, BODY_S1] > B[g, BODY_S0] else d  # (a body without spheres: its ball alone)
     for s in range(int(B[g, BODY_S0]), int(B[g, BODY_S1])):
         ds = point_distance(W[s, 0], W[s, 1], W[s, 2], O, o, PN, PNI) - SPH[s, 3]
         if ds < m:
@@ -53,7 +53,7 @@ def _body_obstacle(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndar
         lb = gjk(T, G, warm, last, g * len(O) + o, B, HV, ADJS, ADJ, g, -1, O, PV, PVI, o, min(best, fine))
         if lb > m:
             m = lb
-    return min(best, m)
+    return m
 
 
 @njit(cache=True)
@@ -61,17 +61,19 @@ def _body_body(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndarray,
                stamp: np.ndarray, now: int, B: np.ndarray, SPH: np.ndarray, HV: np.ndarray, ADJS: np.ndarray,
                ADJ: np.ndarray, O: np.ndarray, PV: np.ndarray, PVI: np.ndarray, slot: int, g: int, h: int,
                d: float, bx: float, by: float, bz: float, best: float, fine: float) -> float:
-    """min(best, lower bound on the distance between bodies g and h), their balls ``d`` apart (h's
-    centred at b): per sphere of g, its distance to h's ball or to h's nearest sphere; then GJK."""
+    """A lower bound on the distance between bodies g and h, their balls ``d`` apart (h's centred at b):
+    per sphere of g, its distance to h's ball or to h's nearest sphere; then GJK, when that is below
+    ``best`` and ``fine``."""
     _world_spheres(T, W, stamp, now, B, SPH, g)
     _world_spheres(T, W, stamp, now, B, SPH, h)
     rh = B[h, BODY_BALL + 3]
     h0, h1 = int(B[h, BODY_S0]), int(B[h, BODY_S1])
-    m = _INF
+    m = _INF if B[g, BODY_S1] > B[g, BODY_S0] and h1 > h0 else d  # (a body without spheres: the balls alone)
     for s in range(int(B[g, BODY_S0]), int(B[g, BODY_S1])):
         x, y, z = W[s, 0], W[s, 1], W[s, 2]
         to_ball = math.sqrt((x - bx) ** 2 + (y - by) ** 2 + (z - bz) ** 2) - SPH[s, 3] - rh
-        if to_ball >= min(m, best):  # no sphere of h is nearer to s than h's ball: s cannot lower the result
+        if to_ball >= min(m, best):  # h (inside its ball) is at least that far from s: no need to look closer
+            m = min(m, to_ball)
             continue
         for t in range(h0, h1):
             ds = math.sqrt((x - W[t, 0]) ** 2 + (y - W[t, 1]) ** 2 + (z - W[t, 2]) ** 2) - SPH[s, 3] - SPH[t, 3]
@@ -83,7 +85,7 @@ def _body_body(T: np.ndarray, G: np.ndarray, warm: np.ndarray, last: np.ndarray,
         lb = gjk(T, G, warm, last, slot, B, HV, ADJS, ADJ, g, h, O, PV, PVI, -1, min(best, fine))
         if lb > m:
             m = lb
-    return min(best, m)
+    return m
 
 
 @njit(cache=True)
@@ -109,8 +111,11 @@ def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding:
                   out: np.ndarray, stop: bool = True) -> bool:
     """Components' clearance lower bounds at the placements ``ctx[0]`` (:func:`fk`) into ``out``:
     moving bodies first (less ``padding``), then self pairs, each less a slack of 2e-6 (coal's tolerance).
-    Component k is computed only as far as ``need[k]``: its value is min(lower bound, need[k]) (each
-    level stops as soon as it reaches that), and it is skipped where ``need[k] <= 0``. Returns True
+    Component k is computed only as far as ``need[k]`` (each level stops as soon as it reaches that):
+    its value is at least min(its lower bound, need[k]), and more where the level that reached need[k]
+    says so (two balls far apart: their distance, not need[k]), free of charge for the callers that keep
+    values (a node's clearances serve every later motion from it). It is skipped where ``need[k] <= 0``.
+    Returns True
     when every one computed is > 0; with ``stop`` it returns False at the first that is not, and the
     components after it are left as they were (a caller that reads every value passes False).
     ``ctx``: :func:`context`."""
@@ -127,16 +132,26 @@ def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding:
         g = moving[i]
         cx, cy, cz = transform_point(T, int(B[g, BODY_JOINT]), B[g, 1], B[g, 2], B[g, 3])
         rg = B[g, BODY_BALL + 3]
-        best = need[i] + padding + _SLACK
+        best = need[i] + padding + _SLACK  # what a nearer obstacle must be computed to
+        low = _INF  # the smallest bound of any obstacle (>= best where none is nearer)
         for o in range(no):  # the balls first: most obstacles are far from most bodies
             ex, ey, ez = cx - O[o, OBS_BALL], cy - O[o, OBS_BALL + 1], cz - O[o, OBS_BALL + 2]
-            reach = best + rg + O[o, OBS_BALL + 3]
-            if ex * ex + ey * ey + ez * ez < reach * reach:
-                d = point_distance(cx, cy, cz, O, o, PN, PNI) - rg
-                if d < best:
-                    best = _body_obstacle(T, G, warm, last, W, stamp, now, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI,
-                                          g, o, d, best, fine + padding)
-        out[i] = best - padding - _SLACK
+            ro = rg + O[o, OBS_BALL + 3]
+            far = low + ro
+            dd = ex * ex + ey * ey + ez * ez
+            if far > 0.0 and dd >= far * far:  # its ball cannot lower ``low``
+                continue
+            reach = best + ro
+            if reach > 0.0 and dd >= reach * reach:
+                low = math.sqrt(dd) - ro
+                continue
+            d = point_distance(cx, cy, cz, O, o, PN, PNI) - rg
+            if d < best:
+                d = _body_obstacle(T, G, warm, last, W, stamp, now, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI,
+                                   g, o, d, best, fine + padding)
+                best = min(best, d)
+            low = min(low, d)
+        out[i] = low - padding - _SLACK
         if out[i] <= 0.0:
             free = False
             if stop:
@@ -148,11 +163,10 @@ def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding:
         ax, ay, az = transform_point(T, int(B[g, BODY_JOINT]), B[g, 1], B[g, 2], B[g, 3])
         bx, by, bz = transform_point(T, int(B[h, BODY_JOINT]), B[h, 1], B[h, 2], B[h, 3])
         d = math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2) - B[g, BODY_BALL + 3] - B[h, BODY_BALL + 3]
-        best = need[nm + k] + _SLACK
-        if d < best:
-            best = _body_body(T, G, warm, last, W, stamp, now, B, SPH, HV, ADJS, ADJ, O, PV, PVI, nb * no + k, g, h,
-                              d, bx, by, bz, best, fine)
-        out[nm + k] = best - _SLACK
+        if d < need[nm + k] + _SLACK:
+            d = _body_body(T, G, warm, last, W, stamp, now, B, SPH, HV, ADJS, ADJ, O, PV, PVI, nb * no + k, g, h,
+                           d, bx, by, bz, need[nm + k] + _SLACK, fine)
+        out[nm + k] = d - _SLACK
         if out[nm + k] <= 0.0:
             free = False
             if stop:
@@ -174,15 +188,15 @@ def fixed_clearance(arm: tuple, obs: tuple, fixed: np.ndarray, cap: float) -> fl
         for o in range(len(O)):
             d = point_distance(cx, cy, cz, O, o, PN, PNI) - rg
             if d < best:
-                best = _body_obstacle(T, G, warm, last, W, stamp, 0, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN, PNI,
-                                      g, o, d, best, _INF)
+                best = min(best, _body_obstacle(T, G, warm, last, W, stamp, 0, B, SPH, HV, ADJS, ADJ, O, PV, PVI, PN,
+                                                PNI, g, o, d, best, _INF))
     return best - _SLACK
 
 
 @njit(cache=True)
 def clearances(Q: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float, fine: float) -> np.ndarray:
-    """(S, nq) configurations -> (S, components) clearance lower bounds, each up to ``cap``
-    (:func:`clearances_at`)."""
+    """(S, nq) configurations -> (S, components) clearance lower bounds, each up to ``cap`` (larger ones
+    are ``cap``; :func:`clearances_at`)."""
     ncomp = len(arm[6]) + len(arm[7])
     out = np.empty((len(Q), ncomp))
     ctx = context(arm, obs)
@@ -190,6 +204,8 @@ def clearances(Q: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float
     for s in range(len(Q)):
         fk(Q[s], arm[0], ctx[0])
         clearances_at(ctx, arm, obs, need, padding, fine, out[s], False)
+        for k in range(ncomp):
+            out[s, k] = min(out[s, k], cap)
     return out
 
 
