@@ -109,16 +109,12 @@ def context(arm: tuple, obs: tuple) -> tuple:
 @njit(cache=True)
 def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding: float, fine: float,
                   out: np.ndarray, stop: bool = True) -> bool:
-    """Components' clearance lower bounds at the placements ``ctx[0]`` (:func:`fk`) into ``out``:
-    moving bodies first (less ``padding``), then self pairs, each less a slack of 2e-6 (coal's tolerance).
-    Component k is computed only as far as ``need[k]`` (each level stops as soon as it reaches that):
-    its value is at least min(its lower bound, need[k]), and more where the level that reached need[k]
-    says so (two balls far apart: their distance, not need[k]), free of charge for the callers that keep
-    values (a node's clearances serve every later motion from it). It is skipped where ``need[k] <= 0``.
-    Returns True
-    when every one computed is > 0; with ``stop`` it returns False at the first that is not, and the
-    components after it are left as they were (a caller that reads every value passes False).
-    ``ctx``: :func:`context`."""
+    """Components' clearance lower bounds at the placements ``ctx[0]`` (:func:`fk`) into ``out``: moving
+    bodies (less ``padding``), then self pairs, each less a slack of 2e-6 (coal's tolerance). Component k
+    is computed only as far as ``need[k]`` (skipped where <= 0): at least min(its bound, need[k]), more
+    where the level that reached need[k] says so for free (balls farther apart: their distance), which a
+    tree node's clearances keep for later motions. Returns True when every one computed is > 0; with
+    ``stop``, False at the first that is not, the rest left as they were. ``ctx``: :func:`context`."""
     T, G, warm, W, stamp, counter, last = ctx
     B, SPH, HV, ADJS, ADJ, moving, pairs = arm[1], arm[2], arm[3], arm[4], arm[5], arm[6], arm[7]
     O, PV, PVI, PN, PNI = obs
@@ -132,8 +128,7 @@ def clearances_at(ctx: tuple, arm: tuple, obs: tuple, need: np.ndarray, padding:
         g = moving[i]
         cx, cy, cz = transform_point(T, int(B[g, BODY_JOINT]), B[g, 1], B[g, 2], B[g, 3])
         rg = B[g, BODY_BALL + 3]
-        best = need[i] + padding + _SLACK  # what a nearer obstacle must be computed to
-        low = _INF  # the smallest bound of any obstacle (>= best where none is nearer)
+        best, low = need[i] + padding + _SLACK, _INF  # how far to compute; the smallest bound met (>= best: none near)
         for o in range(no):  # the balls first: most obstacles are far from most bodies
             ex, ey, ez = cx - O[o, OBS_BALL], cy - O[o, OBS_BALL + 1], cz - O[o, OBS_BALL + 2]
             ro = rg + O[o, OBS_BALL + 3]
