@@ -690,6 +690,30 @@ def test_a_segment_through_a_box_is_not_proven_and_a_short_free_one_is():
     assert world.fast.certify(np.array([a, near])) and not world.fast.certify(np.array([a, b]))
 
 
+def test_a_joined_branch_is_proven_edge_by_edge_and_a_failing_edge_kills_its_subtree():
+    """RRT-Connect keeps edges its short proof could not finish (``proven`` False) and proves them in full only
+    on a path that joins the trees: an edge through the box dies with everything grown from it, the rest live."""
+    from armswarm.fast import planning
+
+    robot, scene, world = _segment_arm()
+    fast = world.fast
+    # root a; b across the box from a (the edge a -> b passes through it); c grown from b; d near a
+    Q = np.array([[-1.0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0], [1.05, 0, 0, 0, 0], [-0.95, 0, 0, 0, 0]])
+    assert not robot.in_collision(Q, scene).any() and robot.in_collision(np.zeros(5), scene)
+    parent = np.array([-1, 0, 1, 0])
+    proven, dead = np.array([True, False, False, False]), np.zeros(4, dtype=bool)
+    clear = fast.clearances(Q)
+    work = kernels.proof_work(fast.arm, fast.obs, fast.max_evals)
+    stats = np.zeros(1, dtype=np.int64)
+    args = (fast.arm, fast.obs, fast.cap, fast.padding, fast.fine, fast.min_bound, fast.max_evals, work, stats)
+    assert not planning._prove_branch(Q, parent, clear, proven, dead, 4, 2, *args)
+    # c's own edge (b -> c, clear of the box) was proven on the way; b's failed: b and c die, a and d live
+    assert dead.tolist() == [False, True, True, False] and proven.tolist() == [True, False, True, False]
+    assert planning._prove_branch(Q, parent, clear, proven, dead, 4, 3, *args)
+    assert proven[3] and not dead[3] and stats[0] > 0
+    assert planning._nearest(Q, dead, 4, np.array([1.02, 0, 0, 0, 0])) == 3  # the dead are never extended
+
+
 def test_proven_arcs_are_free():
     robot, scene, world = _segment_arm()
     # q(t) = q0 + v t + acc t^2 / 2: from -1 rad, out to -0.3 and back (v = 1.4, acc = -2.8): clear of the box;

@@ -1,15 +1,18 @@
 """Compiled sampling-based planning over proven motions: RRT-Connect and path simplification.
 
 Both run inside one numba call on the fast model (:mod:`armswarm.fast.kernels`): every node is a
-configuration whose clearances are all positive, every edge a segment :func:`~armswarm.fast.kernels.prove_segment`
-proved, so a path they return is proven collision-free on the exact geometry as it stands (no sampled
-check to certify afterwards).
+configuration whose clearances are all positive, every edge of a path they return a segment
+:func:`~armswarm.fast.kernels.prove_segment` proved, so the path is proven collision-free on the exact
+geometry as it stands (no sampled check to certify afterwards).
 
 * :func:`rrt_connect`: Kuffner & LaValle's bidirectional RRT with the CONNECT heuristic: the start
   tree and a goal tree (rooted at every goal configuration given) take turns growing towards a
   uniform sample (a step of at most ``step`` in joint space), and the other tree greedily extends
   towards the new node until it is blocked or joins it. First it tries the straight segment to each
-  goal. Samples come from a seeded xorshift generator: the same seed gives the same path.
+  goal. Samples come from a seeded xorshift generator: the same seed gives the same path. An edge's
+  proof stops after :data:`LAZY_EVALS` points: what it refutes is not added, what it leaves open joins
+  the tree unproven and is proven in full only when the trees join through it (most edges of a tree
+  never lie on the path); one that fails then dies with its subtree, and the trees grow on.
 * :func:`simplify`: the farthest-visible pass (from each kept waypoint, the farthest later one it
   reaches in a proven straight line), then random shortcuts between points anywhere on the path,
   then the farthest-visible pass again where a shortcut changed the path.
@@ -24,7 +27,7 @@ from numba import njit
 
 from .clearance import clearances_at
 from .kinematics import fk
-from .proofs import proof_work, prove_segment
+from .proofs import MAY_COLLIDE, PROVEN, arc_status, proof_work, prove_segment
 from .rng import rng_next
 from .tip import dls_step, rotation_error, tip_jacobian, tip_pose
 
@@ -38,6 +41,9 @@ RETREAT_ITERATIONS = 2
 RETREAT_DAMPING = 0.05
 # A step that cannot be proven is tried again at this fraction of its length.
 SHORT_STEP = 0.25
+# A tree edge's proof stops after this many points: an edge it neither proves nor refutes joins the tree
+# unproven, and is proven in full only when a path through it joins the trees (most edges never do).
+LAZY_EVALS = 8
 
 
 @njit(cache=True)
@@ -51,10 +57,13 @@ def _clear(q: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float, fi
 
 
 @njit(cache=True)
-def _nearest(nodes: np.ndarray, size: int, q: np.ndarray) -> int:
+def _nearest(nodes: np.ndarray, dead: np.ndarray, size: int, q: np.ndarray) -> int:
+    """The live node nearest ``q`` (joint-space distance)."""
     best, bi = np.inf, 0
     nq = len(q)
     for i in range(size):
+        if dead[i]:
+            continue
         d = 0.0
         for j in range(nq):
             e = nodes[i, j] - q[j]
@@ -67,13 +76,15 @@ def _nearest(nodes: np.ndarray, size: int, q: np.ndarray) -> int:
 
 
 @njit(cache=True)
-def _extend(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int, target: np.ndarray,
-            step: float, arm: tuple, obs: tuple, cap: float, padding: float, fine: float, min_bound: float,
-            max_evals: int, work: tuple, new: np.ndarray, cnew: np.ndarray, stats: np.ndarray) -> tuple:
-    """One step of a tree from its nearest node towards ``target``: (new node index or -1, reached
-    target). A step that cannot be proven is tried once more at a quarter of its length (so that a tree
-    rooted in a tight spot still creeps out of it)."""
-    i = _nearest(nodes, size, target)
+def _extend(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, proven: np.ndarray, dead: np.ndarray,
+            size: int, target: np.ndarray, step: float, arm: tuple, obs: tuple, cap: float, padding: float,
+            fine: float, min_bound: float, work: tuple, new: np.ndarray, cnew: np.ndarray, stats: np.ndarray,
+            dq: np.ndarray, still: np.ndarray) -> tuple:
+    """One step of a tree from its nearest live node towards ``target``: (new node index or -1, reached
+    target). The edge's proof stops after LAZY_EVALS points (``proven`` says whether it finished). A
+    step that may collide is tried once more at a quarter of its length (so that a tree rooted in a
+    tight spot still creeps out of it). ``dq``, ``still``: (nq,) scratch, and zeros."""
+    i = _nearest(nodes, dead, size, target)
     nq = len(target)
     dist = 0.0
     for j in range(nq):
@@ -99,15 +110,53 @@ def _extend(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, size: int,
             need[k] = min(cap, max(bound - clear[i, k], 0.5 * bound) * (1.0 + 1e-9) + 1e-12)
         if not clearances_at(ctx, arm, obs, need, padding, fine, cnew):
             continue
-        ok, evals = prove_segment(nodes[i], new, clear[i], cnew, arm, obs, cap, padding, fine, min_bound,
-                                  max_evals, work)
+        for j in range(nq):
+            dq[j] = new[j] - nodes[i, j]
+        status, evals = arc_status(nodes[i], dq, still, clear[i], cnew, arm, obs, cap, padding, fine, min_bound,
+                                   LAZY_EVALS, work)
         stats[0] += evals
-        if ok:
+        if status != MAY_COLLIDE:
             nodes[size] = new
             clear[size] = cnew
             parent[size] = i
+            proven[size] = status == PROVEN
             return size, reached
     return -1, False
+
+
+@njit(cache=True)
+def _prove_branch(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, proven: np.ndarray, dead: np.ndarray,
+                  size: int, k: int, arm: tuple, obs: tuple, cap: float, padding: float, fine: float,
+                  min_bound: float, max_evals: int, work: tuple, stats: np.ndarray) -> bool:
+    """Prove in full every edge not proven yet from node k back to its root; at the first that fails, that
+    edge's node and everything grown from it die (nodes come after their parents). True when all hold."""
+    while parent[k] >= 0:
+        if not proven[k]:
+            ok, evals = prove_segment(nodes[parent[k]], nodes[k], clear[parent[k]], clear[k], arm, obs, cap, padding,
+                                      fine, min_bound, max_evals, work)
+            stats[0] += evals
+            if not ok:
+                dead[k] = True
+                for i in range(k + 1, size):
+                    if parent[i] >= 0 and dead[parent[i]]:
+                        dead[i] = True
+                return False
+            proven[k] = True
+        k = parent[k]
+    return True
+
+
+@njit(cache=True)
+def _joined_proven(nodes: tuple, parents: tuple, clears: tuple, proven: tuple, dead: tuple, sizes: np.ndarray, a: int,
+                   ia: int, ib: int, arm: tuple, obs: tuple, cap: float, padding: float, fine: float, min_bound: float,
+                   max_evals: int, work: tuple, stats: np.ndarray) -> bool:
+    """True when every edge of the path through node ``ia`` of tree ``a`` and node ``ib`` of the other
+    (where they join) is proven (:func:`_prove_branch`, tree a's branch first)."""
+    for t, k in ((a, ia), (1 - a, ib)):
+        if not _prove_branch(nodes[t], parents[t], clears[t], proven[t], dead[t], sizes[t], k, arm, obs, cap, padding,
+                             fine, min_bound, max_evals, work, stats):
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -242,12 +291,15 @@ def _straight_goal(start: np.ndarray, goals: np.ndarray, cstart: np.ndarray, cgo
 def _new_trees(start: np.ndarray, cstart: np.ndarray, goals: np.ndarray, cgoals: np.ndarray, free_goal: np.ndarray,
                max_nodes: int) -> tuple:
     """The start tree (rooted at ``start``) and the goal tree (a root per free goal), room for
-    ``max_nodes`` nodes and their roots each: (nodes, parents, clearances) as pairs (start tree first), sizes."""
+    ``max_nodes`` nodes and their roots each: (nodes, parents, clearances, whether the edge to the parent
+    is proven, whether the node is dead) as pairs (start tree first), sizes."""
     nq, ncomp = len(start), len(cstart)
     cap_nodes = max_nodes + len(goals) + 1
     nodes = (np.empty((cap_nodes, nq)), np.empty((cap_nodes, nq)))
     parents = (np.empty(cap_nodes, dtype=np.int64), np.empty(cap_nodes, dtype=np.int64))
     clears = (np.empty((cap_nodes, ncomp)), np.empty((cap_nodes, ncomp)))
+    proven = (np.ones(cap_nodes, dtype=np.bool_), np.ones(cap_nodes, dtype=np.bool_))
+    dead = (np.zeros(cap_nodes, dtype=np.bool_), np.zeros(cap_nodes, dtype=np.bool_))
     sizes = np.zeros(2, dtype=np.int64)
     nodes[0][0], clears[0][0], parents[0][0] = start, cstart, -1
     sizes[0] = 1
@@ -256,7 +308,7 @@ def _new_trees(start: np.ndarray, cstart: np.ndarray, goals: np.ndarray, cgoals:
             s = sizes[1]
             nodes[1][s], clears[1][s], parents[1][s] = goals[k], cgoals[k], -1
             sizes[1] = s + 1
-    return nodes, parents, clears, sizes
+    return nodes, parents, clears, proven, dead, sizes
 
 
 @njit(cache=True, inline="always")
@@ -311,12 +363,10 @@ def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: 
     cstart = np.empty(ncomp)
     if not _clear(start, arm, obs, cap, padding, fine, work, cstart):
         return START_BLOCKED, empty, 0, 1
-    G = len(goals)
-    cgoals = np.empty((G, ncomp))
-    free_goal = np.zeros(G, dtype=np.bool_)
-    for k in range(G):
+    cgoals, free_goal = np.empty((len(goals), ncomp)), np.zeros(len(goals), dtype=np.bool_)
+    for k in range(len(goals)):
         free_goal[k] = _clear(goals[k], arm, obs, cap, padding, fine, work, cgoals[k])
-    stats[0] += 1 + G
+    stats[0] += 1 + len(goals)
     if not free_goal.any():
         return GOALS_BLOCKED, empty, 0, stats[0]
     k = _straight_goal(start, goals, cstart, cgoals, free_goal, arm, obs, cap, padding, fine, min_bound, max_evals,
@@ -325,10 +375,8 @@ def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: 
         path = np.empty((2, nq))
         path[0], path[1] = start, goals[k]
         return FOUND, path, 0, stats[0]
-    nodes, parents, clears, sizes = _new_trees(start, cstart, goals, cgoals, free_goal, max_nodes)
-    target = np.empty(nq)
-    new = np.empty(nq)
-    cnew = np.empty(ncomp)
+    nodes, parents, clears, proven, dead, sizes = _new_trees(start, cstart, goals, cgoals, free_goal, max_nodes)
+    target, new, cnew, dq, still = np.empty(nq), np.empty(nq), np.empty(ncomp), np.empty(nq), np.zeros(nq)
     for it in range(1, max_iter + 1):
         if it == RETREAT_AFTER:  # stuck: every root backs its tip out
             _retreat_roots(nodes, parents, clears, sizes, start, goals, lower, upper, planar, retreat_step, max_nodes,
@@ -339,20 +387,23 @@ def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: 
             target[j] = lower[j] + rng_next(seed) * (upper[j] - lower[j])
         if sizes[a] >= max_nodes or sizes[b] >= max_nodes:
             return TREE_FULL, empty, it, stats[0]
-        ia, _ = _extend(nodes[a], parents[a], clears[a], sizes[a], target, step, arm, obs, cap, padding, fine,
-                        min_bound, max_evals, work, new, cnew, stats)
+        ia, _ = _extend(nodes[a], parents[a], clears[a], proven[a], dead[a], sizes[a], target, step, arm, obs, cap,
+                        padding, fine, min_bound, work, new, cnew, stats, dq, still)
         if ia < 0:
             continue
         sizes[a] += 1
         q_new = nodes[a][ia]
         while sizes[b] < max_nodes:  # CONNECT: the other tree towards the new node
-            ib, reached = _extend(nodes[b], parents[b], clears[b], sizes[b], q_new, step, arm, obs, cap,
-                                  padding, fine, min_bound, max_evals, work, new, cnew, stats)
+            ib, reached = _extend(nodes[b], parents[b], clears[b], proven[b], dead[b], sizes[b], q_new, step, arm,
+                                  obs, cap, padding, fine, min_bound, work, new, cnew, stats, dq, still)
             if ib < 0:
                 break
             sizes[b] += 1
-            if reached:
-                return FOUND, _joined_path(nodes, parents, a, ia, ib), it, stats[0]
+            if reached:  # the trees join: the path is returned once each of its edges is proven
+                if _joined_proven(nodes, parents, clears, proven, dead, sizes, a, ia, ib, arm, obs, cap, padding, fine,
+                                  min_bound, max_evals, work, stats):
+                    return FOUND, _joined_path(nodes, parents, a, ia, ib), it, stats[0]
+                break
     return NOT_FOUND, empty, max_iter, stats[0]
 
 

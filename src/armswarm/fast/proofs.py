@@ -97,20 +97,33 @@ def _queue_parts(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, 
     return tail
 
 
+# what a proof found (:func:`arc_status`)
+PROVEN, MAY_COLLIDE, UNDECIDED = 0, 1, 2
+
+
 @njit(cache=True)
 def prove_arc(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, cb: np.ndarray, arm: tuple,
               obs: tuple, cap: float, padding: float, fine: float, min_bound: float, max_evals: int,
               work: tuple) -> tuple:
+    """(proven, points evaluated): :func:`arc_status` is PROVEN."""
+    status, evals = arc_status(q0, v, acc, ca, cb, arm, obs, cap, padding, fine, min_bound, max_evals, work)
+    return status == PROVEN, evals
+
+
+@njit(cache=True)
+def arc_status(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, cb: np.ndarray, arm: tuple,
+               obs: tuple, cap: float, padding: float, fine: float, min_bound: float, max_evals: int,
+               work: tuple) -> tuple:
     """Prove the arc q(t) = q0 + v t + acc t^2 / 2, t in [0, 1], collision-free from its ends'
     clearances ``ca``, ``cb`` (module docstring; a straight segment a -> b is q0 = a, v = b - a, acc = 0).
     Joint j moves at most ``max(|v_j|, |v_j + acc_j|)`` per unit of t, so a piece of length L of t moves
-    component k's body at most L x that @ motion_radii[k]. Returns (proven, points evaluated); not
-    proven when a point may collide, a piece below ``min_bound`` (motion bound) stays open, or
-    ``max_evals`` points were not enough. ``work``: :func:`proof_work`."""
+    component k's body at most L x that @ motion_radii[k]. Returns (PROVEN, MAY_COLLIDE where a point may
+    collide, or UNDECIDED where a piece below ``min_bound`` (motion bound) stays open or ``max_evals``
+    points were not enough; points evaluated). ``work``: :func:`proof_work`."""
     ctx, C, pieces, opened, need, mid, bound = work
     nq = len(q0)
     if not _arc_bounds(v, acc, arm[8], ca, cb, bound, opened):
-        return True, 0
+        return PROVEN, 0
     C[0] = ca
     C[1] = cb
     rows = 2
@@ -125,7 +138,7 @@ def prove_arc(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, cb
         t0, t1 = pieces[i, 0], pieces[i, 1]
         tm, widest = _split(opened, i, C, int(pieces[i, 2]), int(pieces[i, 3]), t0, t1, bound, cap, need)
         if widest < min_bound or evals >= max_evals or rows >= len(C) or tail - head + 2 > capacity:
-            return False, evals
+            return UNDECIDED, evals
         for j in range(nq):
             mid[j] = q0[j] + tm * (v[j] + 0.5 * tm * acc[j])
         fk(mid, arm[0], ctx[0])
@@ -133,9 +146,9 @@ def prove_arc(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, cb
         rows += 1
         evals += 1
         if not clearances_at(ctx, arm, obs, need, padding, fine, C[r]):
-            return False, evals
+            return MAY_COLLIDE, evals
         tail = _queue_parts(pieces, opened, C, i, r, tm, bound, tail)
-    return True, evals
+    return PROVEN, evals
 
 
 @njit(cache=True)
