@@ -666,6 +666,33 @@ def test_proven_segments_near_obstacles_are_free_on_a_separately_built_model(nam
     assert not check.in_collision(dense, scene).any(), name
 
 
+@pytest.mark.parametrize("name", ["planar5", "panda", "ur5", "handmade"])
+def test_proven_arcs_near_obstacles_are_free_on_a_separately_built_model(name):
+    """Constant-acceleration arcs the fast model proves (each piece bounded by the joint speeds at its own ends),
+    from free configurations near contact, with joints that turn back on the way: sampled densely on a separately
+    built exact model, never a collision."""
+    robot = _robot(name)
+    scene = _cluttered_scene(robot)
+    world, check = robot.collision_world(scene), _fresh_copy(robot)
+    rng = np.random.default_rng(13)
+    near = _near_contact(robot, world, rng, 60)
+    near = near[~robot.in_collision(near, scene)]
+    Q0 = near[rng.integers(len(near), size=150)]
+    V = rng.normal(size=Q0.shape) * rng.choice([0.05, 0.3, 1.0], size=(len(Q0), 1))
+    ACC = -2.0 * V * rng.uniform(0.5, 1.5, size=Q0.shape)  # most joints stop and turn back within the arc
+    t = np.linspace(0.0, 1.0, 201)[:, None]
+    inside = [np.all((q := q0 + v * t + 0.5 * a * t**2) >= robot.lower) and np.all(q <= robot.upper)
+              for q0, v, a in zip(Q0, V, ACC)]
+    arcs = np.stack([Q0, V, ACC], axis=1)[inside]
+    proven, _ = world.fast.prove_arcs(arcs)
+    assert proven.sum() >= 15, (name, int(proven.sum()))
+    speed = np.maximum(np.abs(arcs[proven, 1]), np.abs(arcs[proven, 1] + arcs[proven, 2])).max()  # per unit of t
+    steps = max(2, int(np.ceil(speed / np.radians(0.25))))  # at most 0.25 degree per joint between samples
+    t = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    dense = np.concatenate([q0 + v * t + 0.5 * a * t**2 for q0, v, a in arcs[proven]])
+    assert not check.in_collision(dense, scene).any(), name
+
+
 def _segment_arm():
     """planar5 and a box that the straight arm sweeps through when its first joint turns from -1 to 1 rad."""
     robot = _robot("planar5")

@@ -21,11 +21,12 @@ from .kinematics import fk
 def proof_work(arm: tuple, obs: tuple, max_evals: int) -> tuple:
     """Scratch for :func:`prove_segment` (made once per kernel call, reused for every segment):
     (:func:`context`, clearance rows, pieces, open components per piece, need per component, a
-    configuration, motion bounds per component)."""
+    configuration, motion bounds per component, and per component the motion bounds of a piece and of
+    its parts (a curved arc's))."""
     ncomp, nq = arm[8].shape
     n = max_evals + 4
     return (context(arm, obs), np.empty((n, ncomp)), np.empty((n, 4)), np.zeros((n, ncomp), dtype=np.bool_),
-            np.zeros(ncomp), np.empty(nq), np.empty(ncomp))
+            np.zeros(ncomp), np.empty(nq), np.empty(ncomp), np.empty(ncomp), np.empty(ncomp))
 
 
 @njit(cache=True, inline="always")
@@ -43,6 +44,19 @@ def _arc_bounds(v: np.ndarray, acc: np.ndarray, mrad: np.ndarray, ca: np.ndarray
         opened[0, k] = ca[k] + cb[k] <= total
         any_open = any_open or opened[0, k]
     return any_open
+
+
+@njit(cache=True, inline="always")
+def _piece_rates(v: np.ndarray, acc: np.ndarray, mrad: np.ndarray, t0: float, t1: float, rate: np.ndarray) -> None:
+    """Per component into ``rate``, how far a unit of t moves its body at most on the piece [t0, t1] of
+    the arc: joint j's speed |v_j + acc_j t| is linear in t, so its largest on the piece is at an end."""
+    ncomp, nq = mrad.shape
+    rate[:] = 0.0
+    for j in range(nq):
+        speed = max(abs(v[j] + acc[j] * t0), abs(v[j] + acc[j] * t1))
+        if speed > 0.0:
+            for k in range(ncomp):
+                rate[k] += speed * mrad[k, j]
 
 
 @njit(cache=True, inline="always")
@@ -74,9 +88,11 @@ def _split(opened: np.ndarray, i: int, C: np.ndarray, r0: int, r1: int, t0: floa
 
 @njit(cache=True, inline="always")
 def _queue_parts(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, r: int, tm: float,
-                  bound: np.ndarray, tail: int) -> int:
+                 bound: np.ndarray, tail: int, v: np.ndarray, acc: np.ndarray, mrad: np.ndarray, curved: bool,
+                 rate: np.ndarray) -> int:
     """Put the parts of piece i (cut at t = ``tm``, its clearances in row r of C) that still have open
-    components at the queue's tail; returns the new tail."""
+    components at the queue's tail (``bound``: the motion bounds per unit of t, or on a ``curved`` arc
+    each part's own, into ``rate``); returns the new tail."""
     capacity = len(pieces)
     t0, t1 = pieces[i, 0], pieces[i, 1]
     r0, r1 = int(pieces[i, 2]), int(pieces[i, 3])
@@ -85,8 +101,12 @@ def _queue_parts(pieces: np.ndarray, opened: np.ndarray, C: np.ndarray, i: int, 
         length = tm - t0 if side == 0 else t1 - tm
         still = False
         slot = tail % capacity
+        rates = bound
+        if curved:
+            _piece_rates(v, acc, mrad, t0 if side == 0 else tm, tm if side == 0 else t1, rate)
+            rates = rate
         for k in range(len(bound)):
-            o = opened[i, k] and C[lo_row, k] + C[hi_row, k] <= length * bound[k]
+            o = opened[i, k] and C[lo_row, k] + C[hi_row, k] <= length * rates[k]
             opened[slot, k] = o
             still = still or o
         if still:
@@ -116,14 +136,18 @@ def arc_status(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, c
                work: tuple) -> tuple:
     """Prove the arc q(t) = q0 + v t + acc t^2 / 2, t in [0, 1], collision-free from its ends'
     clearances ``ca``, ``cb`` (module docstring; a straight segment a -> b is q0 = a, v = b - a, acc = 0).
-    Joint j moves at most ``max(|v_j|, |v_j + acc_j|)`` per unit of t, so a piece of length L of t moves
-    component k's body at most L x that @ motion_radii[k]. Returns (PROVEN, MAY_COLLIDE where a point may
+    Joint j moves at most ``max(|v_j + acc_j t0|, |v_j + acc_j t1|)`` per unit of t on a piece [t0, t1]
+    (its speed is linear in t), so that piece moves component k's body at most (t1 - t0) x that @
+    motion_radii[k]. Returns (PROVEN, MAY_COLLIDE where a point may
     collide, or UNDECIDED where a piece below ``min_bound`` (motion bound) stays open or ``max_evals``
     points were not enough; points evaluated). ``work``: :func:`proof_work`."""
-    ctx, C, pieces, opened, need, mid, bound = work
+    ctx, C, pieces, opened, need, mid, bound, rate, part_rate = work
     nq = len(q0)
     if not _arc_bounds(v, acc, arm[8], ca, cb, bound, opened):
         return PROVEN, 0
+    curved = False
+    for j in range(nq):
+        curved = curved or acc[j] != 0.0
     C[0] = ca
     C[1] = cb
     rows = 2
@@ -136,7 +160,11 @@ def arc_status(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, c
         i = head % capacity
         head += 1
         t0, t1 = pieces[i, 0], pieces[i, 1]
-        tm, widest = _split(opened, i, C, int(pieces[i, 2]), int(pieces[i, 3]), t0, t1, bound, cap, need)
+        rates = bound
+        if curved and head > 1:  # (the first piece is the whole arc: ``bound`` itself)
+            _piece_rates(v, acc, arm[8], t0, t1, rate)
+            rates = rate
+        tm, widest = _split(opened, i, C, int(pieces[i, 2]), int(pieces[i, 3]), t0, t1, rates, cap, need)
         if widest < min_bound or evals >= max_evals or rows >= len(C) or tail - head + 2 > capacity:
             return UNDECIDED, evals
         for j in range(nq):
@@ -147,7 +175,7 @@ def arc_status(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, c
         evals += 1
         if not clearances_at(ctx, arm, obs, need, padding, fine, C[r]):
             return MAY_COLLIDE, evals
-        tail = _queue_parts(pieces, opened, C, i, r, tm, bound, tail)
+        tail = _queue_parts(pieces, opened, C, i, r, tm, rates, tail, v, acc, arm[8], curved, part_rate)
     return PROVEN, evals
 
 
