@@ -647,16 +647,22 @@ def test_planned_paths_are_free_on_a_separately_built_exact_model(name):
     assert fast >= 1
 
 
+def _free_near_contact(name: str, seed: int) -> tuple:
+    """(robot, its cluttered scene, the world, a separately built copy of the robot, the generator, free
+    configurations near contact) for the proof tests below."""
+    robot = _robot(name)
+    scene = _cluttered_scene(robot)
+    world = robot.collision_world(scene)
+    rng = np.random.default_rng(seed)
+    near = _near_contact(robot, world, rng, 60)
+    return robot, scene, world, _fresh_copy(robot), rng, near[~robot.in_collision(near, scene)]
+
+
 @pytest.mark.parametrize("name", ["planar5", "panda", "ur5", "handmade"])
 def test_proven_segments_near_obstacles_are_free_on_a_separately_built_model(name):
     """Segments the fast model proves, between free configurations near contact (short ones and long ones),
     sampled densely on a separately built exact model: never a collision."""
-    robot = _robot(name)
-    scene = _cluttered_scene(robot)
-    world, check = robot.collision_world(scene), _fresh_copy(robot)
-    rng = np.random.default_rng(12)
-    near = _near_contact(robot, world, rng, 60)
-    near = near[~robot.in_collision(near, scene)]
+    robot, scene, world, check, rng, near = _free_near_contact(name, 12)
     A = near[rng.integers(len(near), size=120)]
     B = np.clip(A + rng.normal(size=A.shape) * rng.choice([0.05, 0.3, 1.0], size=(len(A), 1)),
                 robot.lower, robot.upper)
@@ -671,12 +677,7 @@ def test_proven_arcs_near_obstacles_are_free_on_a_separately_built_model(name):
     """Constant-acceleration arcs the fast model proves (each piece bounded by the joint speeds at its own ends),
     from free configurations near contact, with joints that turn back on the way: sampled densely on a separately
     built exact model, never a collision."""
-    robot = _robot(name)
-    scene = _cluttered_scene(robot)
-    world, check = robot.collision_world(scene), _fresh_copy(robot)
-    rng = np.random.default_rng(13)
-    near = _near_contact(robot, world, rng, 60)
-    near = near[~robot.in_collision(near, scene)]
+    robot, scene, world, check, rng, near = _free_near_contact(name, 13)
     Q0 = near[rng.integers(len(near), size=150)]
     V = rng.normal(size=Q0.shape) * rng.choice([0.05, 0.3, 1.0], size=(len(Q0), 1))
     ACC = -2.0 * V * rng.uniform(0.5, 1.5, size=Q0.shape)  # most joints stop and turn back within the arc
