@@ -138,9 +138,9 @@ def arc_status(q0: np.ndarray, v: np.ndarray, acc: np.ndarray, ca: np.ndarray, c
     clearances ``ca``, ``cb`` (module docstring; a straight segment a -> b is q0 = a, v = b - a, acc = 0).
     Joint j moves at most ``max(|v_j + acc_j t0|, |v_j + acc_j t1|)`` per unit of t on a piece [t0, t1]
     (its speed is linear in t), so that piece moves component k's body at most (t1 - t0) x that @
-    motion_radii[k]. Returns (PROVEN, MAY_COLLIDE where a point may
-    collide, or UNDECIDED where a piece below ``min_bound`` (motion bound) stays open or ``max_evals``
-    points were not enough; points evaluated). ``work``: :func:`proof_work`."""
+    motion_radii[k]. Returns (PROVEN, MAY_COLLIDE where a point may collide, or UNDECIDED where a piece
+    below ``min_bound`` (motion bound) stays open or ``max_evals`` points were not enough; points
+    evaluated). ``work``: :func:`proof_work`."""
     ctx, C, pieces, opened, need, mid, bound, rate, part_rate = work
     nq = len(q0)
     if not _arc_bounds(v, acc, arm[8], ca, cb, bound, opened):
