@@ -314,3 +314,38 @@ def test_plain_lists_and_arrays_make_the_same_obstacles_and_the_same_refusals(rn
         with pytest.raises(aw.SceneError) as from_list:
             aw.Box([1, 1, 1], value)
         assert "Box center" in str(from_list.value)
+
+
+def test_piece_boxes_hold_every_corner_of_rotated_pieces_tightly():
+    """A rotated box's world box, against its eight corners placed by hand; a rotated cylinder's holds its rims."""
+    from scipy.spatial.transform import Rotation
+
+    rotation = Rotation.from_euler("xyz", [0.3, -0.7, 1.1]).as_matrix()
+    box = aw.Box((0.4, 0.2, 0.1), (1.0, -2.0, 0.5), rotation=rotation)
+    corners = np.array([[x, y, z] for x in (-0.2, 0.2) for y in (-0.1, 0.1) for z in (-0.05, 0.05)])
+    world = corners @ rotation.T + np.array([1.0, -2.0, 0.5])
+    (lo, hi), = box.piece_boxes()
+    np.testing.assert_allclose(lo, world.min(axis=0), atol=1e-12)
+    np.testing.assert_allclose(hi, world.max(axis=0), atol=1e-12)
+    cylinder = aw.Cylinder(0.1, 0.6, (0.0, 0.0, 1.0), rotation=rotation)  # radius 0.1, length 0.6
+    angles = np.linspace(0.0, 2 * np.pi, 721)
+    rims = np.concatenate([np.column_stack([0.1 * np.cos(angles), 0.1 * np.sin(angles), np.full_like(angles, z)])
+                           for z in (-0.3, 0.3)]) @ rotation.T + np.array([0.0, 0.0, 1.0])
+    (lo, hi), = cylinder.piece_boxes()
+    assert np.all(rims >= lo - 1e-12) and np.all(rims <= hi + 1e-12)
+
+
+def test_a_robots_worlds_of_one_scene_share_its_near_pieces_and_a_pickled_scene_rebuilds_them():
+    import pickle
+
+    robot = aw.load_robot("panda")
+    scene = aw.Scene((aw.Box((0.2, 0.2, 0.2), (0.5, 0.0, 0.3), name="near"),
+                      aw.Sphere(0.1, (50.0, 0.0, 0.0), name="far")))
+    exact, hulls = robot.collision_world(scene), robot.convex_hulls.collision_world(scene)
+    assert exact is not hulls and exact.n_left_out == hulls.n_left_out == 1
+    assert [piece[2] for piece in exact.pieces] == [piece[2] for piece in hulls.pieces]  # the same coal shapes
+    copy = pickle.loads(pickle.dumps(scene))
+    assert copy == scene and not copy._near
+    kept, boxes, left_out = copy.pieces_near_origin(2.0 * robot.workspace_radius)
+    assert [(i, k) for i, k, _, _ in kept] == [(0, 0)] and left_out == 1
+    np.testing.assert_array_equal(boxes, exact.piece_boxes)

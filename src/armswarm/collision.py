@@ -70,10 +70,19 @@ def _boxes_have_volume(geometry: pin.GeometryModel) -> bool:
     return True
 
 
-def _distance_from_origin(boxes: np.ndarray) -> np.ndarray:
-    """(P,) lower bounds on how far pieces with world boxes (P, 2, 3) (lo, hi) are from the world origin."""
-    gap = np.maximum(0.0, np.maximum(boxes[:, 0], -boxes[:, 1]))
-    return np.linalg.norm(gap, axis=1)
+class _LazyTransforms:
+    """The coal transforms of Pinocchio placements, each made on first use (a light check needs a few)."""
+
+    def __init__(self, placements: Any):
+        self._placements = placements
+        self._made: dict[int, coal.Transform3s] = {}
+
+    def __getitem__(self, k: int) -> coal.Transform3s:
+        made = self._made.get(k)
+        if made is None:
+            placement = self._placements[k]
+            made = self._made[k] = coal.Transform3s(placement.rotation, placement.translation)
+        return made
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
@@ -195,16 +204,9 @@ class CollisionWorld:
         # are left out: they can never collide, are farther than the workspace radius from every point
         # of the arm (so clearances below it stay exact), and at most MAX_OBSTACLE_PIECES pieces fit
         horizon = 2.0 * robot.workspace_radius + 2.0 * self.margin + self.padding
-        kept, boxes = [], []
-        for index, obstacle in enumerate(scene.obstacles):
-            near = _distance_from_origin(obstacle.piece_boxes()) <= horizon
-            for k, (shape, placement) in enumerate(obstacle.pieces()):
-                if near[k]:
-                    kept.append((index, k, shape, placement))
-                    boxes.append(obstacle.piece_boxes()[k])
-        self.n_left_out = sum(len(obstacle.pieces()) for obstacle in scene.obstacles) - len(kept)
+        kept, boxes, self.n_left_out = scene.pieces_near_origin(horizon)
         #: (P, 2, 3) the kept pieces' world boxes
-        self.piece_boxes = np.array(boxes, dtype=float).reshape(-1, 2, 3)
+        self.piece_boxes = boxes
         if len(kept) > MAX_OBSTACLE_PIECES:
             raise SceneError(f"the scene has {len(kept):,} obstacle pieces (boxes, spheres, capsules, convex parts of "
                              f"prisms, meshes) within {horizon:.4g} of the world origin (twice the arm's workspace "
@@ -219,11 +221,21 @@ class CollisionWorld:
                                     self.allowed_contacts)
         self._self_pairs = list(robot.self_pair_indices) if self.self_collision else []
         self.n_pairs = len(self._self_pairs) + int((~self.allowed).sum())
-        self._fixed = {k for k, obj in enumerate(robot_geometry.geometryObjects) if obj.parentJoint == 0}
         self._pool: pin.GeometryPool | pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager | None = None
         self._broadphase: bool | None = None
         self._convert = robot.to_pinocchio if model.nq != model.nv else None  # continuous joints: (cos, sin)
         self._free_samples: tuple[np.ndarray, np.ndarray] | None = None
+
+    @functools.cached_property
+    def _self_pair_array(self) -> tuple[np.ndarray, np.ndarray]:
+        """The self pairs' first and second robot geometries, as index arrays."""
+        pairs = np.array(self._self_pairs, dtype=np.int64).reshape(-1, 2)
+        return pairs[:, 0].copy(), pairs[:, 1].copy()
+
+    @functools.cached_property
+    def _fixed(self) -> set[int]:
+        """The robot geometries fixed to the world (their parent joint is the universe)."""
+        return {k for k, obj in enumerate(self.robot.collision_model.geometryObjects) if obj.parentJoint == 0}
 
     @functools.cached_property
     def geometry(self) -> pin.GeometryModel:
@@ -284,33 +296,34 @@ class CollisionWorld:
             self._light_cache = parts
         return parts
 
-    def _light_pairs(self, gdata: pin.GeometryData, gap: float) -> tuple[list[tuple[float, int, int]], list]:
+    def _light_pairs(self, gdata: pin.GeometryData, gap: float) -> tuple[list[tuple[float, int, int]], _LazyTransforms]:
         """(pairs, robot transforms): (lower bound on the distance, robot geometry, piece or -1 - other robot
         geometry) of the pairs that may come within ``gap`` at the placements in ``gdata``, nearest first
         (link-obstacle pairs by the link's ball against the piece's box, self pairs by their balls), and
-        the robot geometries' coal transforms."""
+        the robot geometries' coal transforms (each made on first use)."""
         (_, _, _, (local, radius)), _, _, _, _ = self._light_parts()
-        H = np.array([m.homogeneous for m in gdata.oMg[: self.n_robot_geoms]])
-        world = np.einsum("gij,gj->gi", H[:, :3, :3], local) + H[:, :3, 3]
+        placements = gdata.oMg[: self.n_robot_geoms]
+        H = np.array([m.homogeneous for m in placements])
+        world = (H[:, :3, :3] @ local[:, :, None])[:, :, 0] + H[:, :3, 3]
         out = []
         if len(self.pieces):
             boxes = self.piece_boxes
             outside = np.maximum(np.maximum(boxes[None, :, 0] - world[:, None], world[:, None] - boxes[None, :, 1]),
                                  0.0)
-            apart = np.linalg.norm(outside, axis=2) - radius[:, None]
+            apart = np.sqrt(np.einsum("gpi,gpi->gp", outside, outside)) - radius[:, None]
             apart[self.allowed] = np.inf  # allowed contacts are no pairs
             a, b = np.nonzero(apart < gap)
-            out += [(float(apart[i, j]), int(i), int(j)) for i, j in zip(a, b)]
+            out += zip(apart[a, b].tolist(), a.tolist(), b.tolist())
         if self._self_pairs:
-            pairs = np.array(self._self_pairs)
-            a, b = pairs[:, 0], pairs[:, 1]
-            apart = np.linalg.norm(world[a] - world[b], axis=1) - radius[a] - radius[b]
-            out += [(float(d), int(i), -1 - int(j)) for d, (i, j) in zip(apart, pairs) if d < gap]
+            a, b = self._self_pair_array
+            step = world[a] - world[b]
+            apart = np.sqrt(np.einsum("ki,ki->k", step, step)) - radius[a] - radius[b]
+            near = np.flatnonzero(apart < gap)
+            out += zip(apart[near].tolist(), a[near].tolist(), (-1 - b[near]).tolist())
         out.sort()
-        transforms = [coal.Transform3s(m[:3, :3], m[:3, 3]) for m in H]
-        return out, transforms
+        return out, _LazyTransforms(placements)
 
-    def _light_shapes(self, transforms: list, a: int, b: int, hull: bool = False) -> tuple:
+    def _light_shapes(self, transforms: _LazyTransforms, a: int, b: int, hull: bool = False) -> tuple:
         """(shape, transform, shape, transform) of robot geometry ``a`` and piece ``b`` (or robot geometry
         -1 - b); with ``hull``, the robot geometries' convex hulls where they have one."""
         (geometry, _, _, _), _, _, pieces, hulls = self._light_parts()

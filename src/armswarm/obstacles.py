@@ -170,12 +170,12 @@ class Obstacle:
             for geometry, placement in self.pieces():
                 geometry.computeLocalAABB()
                 aabb = geometry.aabb_local
-                corners = np.array(
-                    [[x, y, z] for x in (aabb.min_[0], aabb.max_[0]) for y in (aabb.min_[1], aabb.max_[1])
-                     for z in (aabb.min_[2], aabb.max_[2])]
-                )
-                world = corners @ placement.rotation.T + placement.translation
-                boxes.append((world.min(axis=0), world.max(axis=0)))
+                lo, hi = np.asarray(aabb.min_, dtype=float), np.asarray(aabb.max_, dtype=float)
+                rotation = placement.rotation
+                # the world box of a rotated box: its centre moved, its half sides through |R|
+                center = rotation @ (0.5 * (lo + hi)) + placement.translation
+                half = np.abs(rotation) @ (0.5 * (hi - lo))
+                boxes.append((center - half, center + half))
             cached = np.array(boxes, dtype=float).reshape(-1, 2, 3)
             cached.flags.writeable = False
             object.__setattr__(self, "_piece_boxes", cached)

@@ -129,10 +129,17 @@ class Scene:
         if self.region is not None:
             object.__setattr__(self, "region", Region.from_dict(self.region))
         object.__setattr__(self, "_containing", {})  # point -> obstacles_containing(point)
+        object.__setattr__(self, "_near", {})  # radius -> pieces_near_origin(radius)
         object.__setattr__(self, "_hash", hash(obstacles))  # robots look their worlds up by scene
 
     def __hash__(self) -> int:
         return self._hash
+
+    def __getstate__(self) -> dict[str, Any]:  # the pieces near the origin hold coal shapes: rebuilt, not pickled
+        return {k: v for k, v in self.__dict__.items() if k != "_near"}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state, _near={})
 
     def __iter__(self) -> Iterator[Obstacle]:
         return iter(self.obstacles)
@@ -153,6 +160,28 @@ class Scene:
             return None
         boxes = [ob.bounds() for ob in self.obstacles]
         return np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+
+    def pieces_near_origin(self, radius: float) -> tuple[list[tuple[int, int, Any, Any]], np.ndarray, int]:
+        """(pieces, their world boxes (P, 2, 3), how many were left out): the obstacle pieces whose
+        bounding boxes come within ``radius`` of the world origin, each as (obstacle index, piece index,
+        coal shape, placement); computed once per radius (a robot's worlds of one scene share them)."""
+        cached = self._near.get(radius)
+        if cached is None:
+            kept, boxes, total = [], [], 0
+            for index, obstacle in enumerate(self.obstacles):
+                piece_boxes = obstacle.piece_boxes()
+                gap = np.maximum(0.0, np.maximum(piece_boxes[:, 0], -piece_boxes[:, 1]))
+                near = np.einsum("pi,pi->p", gap, gap) <= radius * radius
+                pieces = obstacle.pieces()
+                total += len(pieces)
+                for k in np.flatnonzero(near):
+                    kept.append((index, int(k), *pieces[k]))
+                    boxes.append(piece_boxes[k])
+            cached = (kept, np.array(boxes, dtype=float).reshape(-1, 2, 3), total - len(kept))
+            cached[1].flags.writeable = False
+            if len(self._near) < 8:
+                self._near[radius] = cached
+        return list(cached[0]), cached[1], cached[2]
 
     def obstacles_containing(self, point: Any) -> list[str]:
         """Names of the obstacles whose interior holds ``point`` (3,) (meshes: never, no inside).

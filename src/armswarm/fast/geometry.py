@@ -306,10 +306,9 @@ def obstacle_of(shape: coal.CollisionGeometry, rotation: np.ndarray, translation
     """The :class:`ObstacleShape` of a coal shape at a world placement (module docstring)."""
     R, p = np.asarray(rotation, dtype=float), np.asarray(translation, dtype=float)
     swept = float(shape.getSweptSphereRadius()) if hasattr(shape, "getSweptSphereRadius") else 0.0
-    none = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
     if isinstance(shape, coal.Box):
-        half = np.asarray(shape.halfSide, dtype=float)
-        kind, size, radius = BOX, np.array([*half, 0.0]), float(np.linalg.norm(half))
+        hx, hy, hz = np.asarray(shape.halfSide, dtype=float).tolist()
+        kind, size, radius = BOX, np.array([hx, hy, hz, 0.0]), math.sqrt(hx * hx + hy * hy + hz * hz)
     elif isinstance(shape, coal.Sphere):
         kind, size, radius = SPHERE, np.array([float(shape.radius), 0, 0, 0]), float(shape.radius)
     elif isinstance(shape, coal.Cylinder):
@@ -324,4 +323,11 @@ def obstacle_of(shape: coal.CollisionGeometry, rotation: np.ndarray, translation
         center, radius = body.bounding_sphere()
         return ObstacleShape(POLYTOPE, np.eye(3), np.zeros(3), np.zeros(4), body.rounding, body.vertices,
                              body.normals, body.offsets, center, radius)
-    return ObstacleShape(kind, R, p, size, swept, *none, p.copy(), radius * (1 + 1e-12) + swept)
+    return ObstacleShape(kind, R, p, size, swept, _NO_POINTS, _NO_POINTS, _NO_OFFSETS, p.copy(),
+                         radius * (1 + 1e-12) + swept)
+
+
+# a primitive's (empty) vertices, normals and offsets: shared, read-only
+_NO_POINTS, _NO_OFFSETS = np.zeros((0, 3)), np.zeros(0)
+_NO_POINTS.flags.writeable = False
+_NO_OFFSETS.flags.writeable = False

@@ -47,19 +47,23 @@ STEP_PER_DIAGONAL = 0.1
 def _obstacle_arrays(shapes: list[ObstacleShape]) -> tuple:
     """The kernels' obstacle arrays (:mod:`armswarm.fast.kernels`: rows, polytope vertices and faces)."""
     rows = np.zeros((len(shapes), kernels.OBS_WIDTH))
-    for i, s in enumerate(shapes):
-        rows[i, kernels.OBS_KIND] = s.kind
-        rows[i, kernels.OBS_POS:kernels.OBS_POS + 3] = s.translation
-        rows[i, kernels.OBS_ROT:kernels.OBS_ROT + 9] = np.asarray(s.rotation).reshape(9)
-        rows[i, kernels.OBS_SIZE:kernels.OBS_SIZE + 3] = s.size[:3]
-        rows[i, kernels.OBS_ROUNDING] = s.rounding
-        rows[i, kernels.OBS_BALL:kernels.OBS_BALL + 3] = s.center
-        rows[i, kernels.OBS_BALL + 3] = s.radius
-    verts = np.concatenate([s.vertices for s in shapes]).reshape(-1, 3) if shapes else np.zeros((0, 3))
-    vstart = np.concatenate([[0], np.cumsum([len(s.vertices) for s in shapes])]).astype(np.int64)
-    faces = np.concatenate([np.column_stack([s.normals.reshape(-1, 3), s.offsets]) for s in shapes]).reshape(-1, 4) \
-        if shapes else np.zeros((0, 4))
-    fstart = np.concatenate([[0], np.cumsum([len(s.offsets) for s in shapes])]).astype(np.int64)
+    if shapes:  # column by column: a few numpy calls for the whole scene
+        rows[:, kernels.OBS_KIND] = [s.kind for s in shapes]
+        rows[:, kernels.OBS_POS:kernels.OBS_POS + 3] = [s.translation for s in shapes]
+        rows[:, kernels.OBS_ROT:kernels.OBS_ROT + 9] = np.reshape([s.rotation for s in shapes], (-1, 9))
+        rows[:, kernels.OBS_SIZE:kernels.OBS_SIZE + 3] = [s.size[:3] for s in shapes]
+        rows[:, kernels.OBS_ROUNDING] = [s.rounding for s in shapes]
+        rows[:, kernels.OBS_BALL:kernels.OBS_BALL + 3] = [s.center for s in shapes]
+        rows[:, kernels.OBS_BALL + 3] = [s.radius for s in shapes]
+    polytopes = [s for s in shapes if len(s.vertices)]
+    verts = np.concatenate([s.vertices for s in polytopes]).reshape(-1, 3) if polytopes else np.zeros((0, 3))
+    vstart = np.zeros(len(shapes) + 1, dtype=np.int64)
+    np.cumsum([len(s.vertices) for s in shapes], out=vstart[1:])
+    faced = [s for s in shapes if len(s.offsets)]
+    faces = np.concatenate([np.column_stack([s.normals.reshape(-1, 3), s.offsets]) for s in faced]).reshape(-1, 4) \
+        if faced else np.zeros((0, 4))
+    fstart = np.zeros(len(shapes) + 1, dtype=np.int64)
+    np.cumsum([len(s.offsets) for s in shapes], out=fstart[1:])
     return rows, verts, vstart, faces, fstart
 
 
