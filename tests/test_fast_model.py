@@ -718,28 +718,46 @@ def test_a_segment_through_a_box_is_not_proven_and_a_short_free_one_is():
     assert world.fast.certify(np.array([a, near])) and not world.fast.certify(np.array([a, b]))
 
 
-def test_a_joined_branch_is_proven_edge_by_edge_and_a_failing_edge_kills_its_subtree():
-    """RRT-Connect keeps edges its short proof could not finish (``proven`` False) and proves them in full only
-    on a path that joins the trees: an edge through the box dies with everything grown from it, the rest live."""
+def _joined_trees(start_side: np.ndarray, goal_side: np.ndarray, start_proven: list[bool], fast) -> tuple:
+    """Two hand-built chains that join: the start tree's root ... its newest node, and the goal tree's root ...
+    a node at that same configuration; (nodes, parents, clearances, proven, dead, sizes) as rrt_connect keeps them."""
+    trees = []
+    for side, proven in ((start_side, start_proven), (goal_side, [True] * len(goal_side))):
+        n = len(side)
+        trees.append((side.copy(), np.arange(-1, n - 1), fast.clearances(side), np.array(proven), np.zeros(n, bool)))
+    return (*(tuple(t[k] for t in trees) for k in range(5)), np.array([len(start_side), len(goal_side)]))
+
+
+def test_a_joined_path_proves_a_tree_edge_only_where_it_keeps_it_and_a_failing_edge_kills_its_subtree():
+    """RRT-Connect keeps edges its short proof could not finish (``proven`` False); when the trees join, the
+    farthest-visible pass proves such an edge only where no shortcut passes it by: an edge through the box dies
+    with everything grown from it; one a shortcut passes by stays unproven and alive."""
     from armswarm.fast import planning
 
     robot, scene, world = _segment_arm()
     fast = world.fast
-    # root a; b across the box from a (the edge a -> b passes through it); c grown from b; d near a
-    Q = np.array([[-1.0, 0, 0, 0, 0], [1.0, 0, 0, 0, 0], [1.05, 0, 0, 0, 0], [-0.95, 0, 0, 0, 0]])
-    assert not robot.in_collision(Q, scene).any() and robot.in_collision(np.zeros(5), scene)
-    parent = np.array([-1, 0, 1, 0])
-    proven, dead = np.array([True, False, False, False]), np.zeros(4, dtype=bool)
-    clear = fast.clearances(Q)
+    a, b, c = np.array([-1.0, 0, 0, 0, 0]), np.array([1.0, 0, 0, 0, 0]), np.array([1.05, 0, 0, 0, 0])
+    assert not robot.in_collision(np.array([a, b, c]), scene).any() and robot.in_collision(np.zeros(5), scene)
     work = kernels.proof_work(fast.arm, fast.obs, fast.max_evals)
     stats = np.zeros(1, dtype=np.int64)
     args = (fast.arm, fast.obs, fast.cap, fast.padding, fast.fine, fast.min_bound, fast.max_evals, work, stats)
-    assert not planning._prove_branch(Q, parent, clear, proven, dead, 4, 2, *args)
-    # c's own edge (b -> c, clear of the box) was proven on the way; b's failed: b and c die, a and d live
-    assert dead.tolist() == [False, True, True, False] and proven.tolist() == [True, False, True, False]
-    assert planning._prove_branch(Q, parent, clear, proven, dead, 4, 3, *args)
-    assert proven[3] and not dead[3] and stats[0] > 0
-    assert planning._nearest(Q, dead, 4, np.array([1.02, 0, 0, 0, 0])) == 3  # the dead are never extended
+    # the start tree a -> b (through the box, unproven), the goal tree c -> b: the path a, b, c needs a -> b
+    nodes, parents, clears, proven, dead, sizes = _joined_trees(np.array([a, b]), np.array([c, b]), [True, False],
+                                                                fast)
+    ok, _, _, length = planning._joined_shortcut(nodes, parents, clears, proven, dead, sizes, 0, 1, 1, *args)
+    assert not ok and length == pytest.approx(2.05)
+    assert dead[0].tolist() == [False, True] and not dead[1].any() and stats[0] > 0
+    assert planning._nearest(nodes[0], dead[0], 2, np.array([1.02, 0, 0, 0, 0])) == 0  # the dead are never extended
+    # the start tree a -> b (unproven) -> d, d near a: the shortcut a -> d passes b by, so a -> b is never proven
+    d = np.array([-0.9, 0, 0, 0, 0])
+    nodes, parents, clears, proven, dead, sizes = _joined_trees(np.array([a, b, d]), np.array([d, d]),
+                                                                [True, False, True], fast)
+    ok, path, clearances, _ = planning._joined_shortcut(nodes, parents, clears, proven, dead, sizes, 0, 2, 1, *args)
+    assert ok and not dead[0].any() and proven[0].tolist() == [True, False, True]
+    np.testing.assert_array_equal(path, [a, d])
+    np.testing.assert_array_equal(clearances, fast.clearances(path))
+    dense = a + np.linspace(0.0, 1.0, 201)[:, None] * (d - a)  # the path kept, checked on the exact geometry
+    assert not robot.in_collision(dense, scene).any()
 
 
 def test_proven_arcs_are_free():

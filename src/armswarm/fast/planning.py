@@ -11,11 +11,13 @@ geometry as it stands (no sampled check to certify afterwards).
   towards the new node until it is blocked or joins it. First it tries the straight segment to each
   goal. Samples come from a seeded xorshift generator: the same seed gives the same path. An edge's
   proof stops after :data:`LAZY_EVALS` points: what it refutes is not added, what it leaves open joins
-  the tree unproven and is proven in full only when the trees join through it (most edges of a tree
-  never lie on the path); one that fails then dies with its subtree, and the trees grow on.
-* :func:`simplify`: the farthest-visible pass (from each kept waypoint, the farthest later one it
-  reaches in a proven straight line), then random shortcuts between points anywhere on the path,
-  then the farthest-visible pass again where a shortcut changed the path.
+  the tree unproven (most edges of a tree never lie on the path). When the trees join, the path through
+  them gets the farthest-visible pass (from each kept waypoint, the farthest later one it reaches in a
+  proven straight line), and a tree edge is proven in full only where the pass keeps it: a shortcut
+  makes the proofs of the edges it passes by unnecessary. An edge that fails dies with its subtree, and
+  the trees grow on.
+* :func:`simplify`: random shortcuts between points anywhere on that path, then the farthest-visible
+  pass again where a shortcut changed it.
 """
 
 from __future__ import annotations
@@ -124,55 +126,71 @@ def _extend(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, proven: np
     return -1, False
 
 
-@njit(cache=True)
-def _prove_branch(nodes: np.ndarray, parent: np.ndarray, clear: np.ndarray, proven: np.ndarray, dead: np.ndarray,
-                  size: int, k: int, arm: tuple, obs: tuple, cap: float, padding: float, fine: float,
-                  min_bound: float, max_evals: int, work: tuple, stats: np.ndarray) -> bool:
-    """Prove in full every edge not proven yet from node k back to its root; at the first that fails, that
-    edge's node and everything grown from it die (nodes come after their parents). True when all hold."""
-    while parent[k] >= 0:
-        if not proven[k]:
-            ok, evals = prove_segment(nodes[parent[k]], nodes[k], clear[parent[k]], clear[k], arm, obs, cap, padding,
-                                      fine, min_bound, max_evals, work)
-            stats[0] += evals
-            if not ok:
-                dead[k] = True
-                for i in range(k + 1, size):
-                    if parent[i] >= 0 and dead[parent[i]]:
-                        dead[i] = True
-                return False
-            proven[k] = True
-        k = parent[k]
-    return True
+@njit(cache=True, inline="always")
+def _kill(parent: np.ndarray, dead: np.ndarray, size: int, k: int) -> None:
+    """Node k and everything grown from it die (nodes come after their parents)."""
+    dead[k] = True
+    for i in range(k + 1, size):
+        if parent[i] >= 0 and dead[parent[i]]:
+            dead[i] = True
 
 
 @njit(cache=True)
-def _joined_proven(nodes: tuple, parents: tuple, clears: tuple, proven: tuple, dead: tuple, sizes: np.ndarray, a: int,
-                   ia: int, ib: int, arm: tuple, obs: tuple, cap: float, padding: float, fine: float, min_bound: float,
-                   max_evals: int, work: tuple, stats: np.ndarray) -> bool:
-    """True when every edge of the path through node ``ia`` of tree ``a`` and node ``ib`` of the other
-    (where they join) is proven (:func:`_prove_branch`, tree a's branch first)."""
-    for t, k in ((a, ia), (1 - a, ib)):
-        if not _prove_branch(nodes[t], parents[t], clears[t], proven[t], dead[t], sizes[t], k, arm, obs, cap, padding,
-                             fine, min_bound, max_evals, work, stats):
-            return False
-    return True
-
-
-@njit(cache=True)
-def _branch(nodes: np.ndarray, parent: np.ndarray, i: int) -> np.ndarray:
-    """Nodes from node i back to its root, (k, nq)."""
-    count, k = 0, i
+def _joined_nodes(parents: tuple, a: int, ia: int, ib: int) -> tuple:
+    """The path through node ``ia`` of tree ``a`` and node ``ib`` of the other (the same configuration),
+    start ... goal, as (tree, node) per waypoint (the joined configuration once, from the start tree)."""
+    s0, s1 = (ia, ib) if a == 0 else (ib, ia)
+    n0, k = 0, s0
     while k >= 0:
-        count += 1
-        k = parent[k]
-    out = np.empty((count, nodes.shape[1]))
-    k, r = i, 0
+        n0 += 1
+        k = parents[0][k]
+    n1, k = 0, s1
     while k >= 0:
-        out[r] = nodes[k]
-        r += 1
-        k = parent[k]
-    return out
+        n1 += 1
+        k = parents[1][k]
+    K = n0 + n1 - 1
+    tree, node = np.zeros(K, dtype=np.int64), np.empty(K, dtype=np.int64)
+    k = s0
+    for r in range(n0 - 1, -1, -1):  # the start tree's branch, root first
+        node[r] = k
+        k = parents[0][k]
+    k = parents[1][s1]
+    for r in range(n0, K):  # then the goal tree's, after the joined node
+        tree[r], node[r] = 1, k
+        k = parents[1][k]
+    return tree, node
+
+
+@njit(cache=True)
+def _joined_shortcut(nodes: tuple, parents: tuple, clears: tuple, proven: tuple, dead: tuple, sizes: np.ndarray,
+                     a: int, ia: int, ib: int, arm: tuple, obs: tuple, cap: float, padding: float, fine: float,
+                     min_bound: float, max_evals: int, work: tuple, stats: np.ndarray) -> tuple:
+    """(ok, path, its waypoints' clearances, the joined path's length): the path through the node where
+    the trees join (``ia`` of tree ``a``, ``ib`` of the other) after :func:`_farthest_visible`, which
+    proves a tree edge only where it keeps it. An edge that fails its proof dies with its subtree: not
+    ok, and the trees grow on."""
+    tree, node = _joined_nodes(parents, a, ia, ib)
+    K, nq, ncomp = len(tree), nodes[0].shape[1], clears[0].shape[1]
+    path, C = np.empty((K, nq)), np.empty((K, ncomp))
+    edge_tree, edge_child = np.empty(K - 1, dtype=np.int64), np.empty(K - 1, dtype=np.int64)
+    edge_proven = np.empty(K - 1, dtype=np.bool_)
+    length = 0.0
+    for r in range(K):
+        path[r], C[r] = nodes[tree[r]][node[r]], clears[tree[r]][node[r]]
+        if r > 0:  # edge r - 1: its child is the later waypoint in the start tree, the earlier in the goal tree
+            t = tree[r]
+            edge_tree[r - 1], edge_child[r - 1] = t, node[r] if t == 0 else node[r - 1]
+            edge_proven[r - 1] = proven[t][edge_child[r - 1]]
+            length += np.sqrt(((path[r] - path[r - 1]) ** 2).sum())
+    kept, kept_c, failed = _farthest_visible(path, C, edge_proven, arm, obs, cap, padding, fine, min_bound, max_evals,
+                                             work, stats)
+    for k in range(K - 1):
+        proven[edge_tree[k]][edge_child[k]] = edge_proven[k]
+    if failed >= 0:
+        t = edge_tree[failed]
+        _kill(parents[t], dead[t], sizes[t], edge_child[failed])
+        return False, kept, kept_c, length
+    return True, kept, kept_c, length
 
 
 @njit(cache=True, inline="always")
@@ -326,55 +344,34 @@ def _retreat_roots(nodes: tuple, parents: tuple, clears: tuple, sizes: np.ndarra
                                     step, max_nodes, arm, obs, cap, padding, fine, min_bound, max_evals, work)
 
 
-@njit(cache=True, inline="always")
-def _joined_path(nodes: tuple, parents: tuple, a: int, ia: int, ib: int) -> np.ndarray:
-    """The path start ... goal through the node where the trees joined: node ``ia`` of tree ``a`` and
-    node ``ib`` of the other (the same configuration)."""
-    b = 1 - a
-    side_a = _branch(nodes[a], parents[a], ia)  # new node -> a's root
-    side_b = _branch(nodes[b], parents[b], ib)  # joined node (== new) -> b's root
-    na, nb = len(side_a), len(side_b)
-    path = np.empty((na + nb - 1, nodes[0].shape[1]))
-    if a == 0:  # start ... new, then b's branch after the joined node
-        for r in range(na):
-            path[r] = side_a[na - 1 - r]
-        for r in range(1, nb):
-            path[na - 1 + r] = side_b[r]
-    else:
-        for r in range(nb):
-            path[r] = side_b[nb - 1 - r]
-        for r in range(1, na):
-            path[nb - 1 + r] = side_a[r]
-    return path
-
-
 @njit(cache=True)
 def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: np.ndarray, step: float,
                 max_iter: int, max_nodes: int, seed: np.ndarray, planar: bool, retreat_step: float, arm: tuple,
                 obs: tuple, cap: float, padding: float, fine: float, min_bound: float, max_evals: int) -> tuple:
-    """(status, path (K, nq), iterations, points evaluated) from ``start`` to any of ``goals`` (G, nq)
+    """(status, path (K, nq), its waypoints' clearances (K, components), the joined path's length before
+    the farthest-visible pass, iterations, points evaluated) from ``start`` to any of ``goals`` (G, nq)
     (module docstring). ``seed``: one uint64, the generator's state (updated); ``planar``: the arm
     moves in a plane; ``retreat_step``: the tip's step of the retreat chains."""
     nq = len(start)
     ncomp = arm[8].shape[0]
     work = proof_work(arm, obs, max_evals)
     stats = np.zeros(1, dtype=np.int64)
-    empty = np.empty((0, nq))
+    empty, cempty = np.empty((0, nq)), np.empty((0, ncomp))
     cstart = np.empty(ncomp)
     if not _clear(start, arm, obs, cap, padding, fine, work, cstart):
-        return START_BLOCKED, empty, 0, 1
+        return START_BLOCKED, empty, cempty, np.nan, 0, 1
     cgoals, free_goal = np.empty((len(goals), ncomp)), np.zeros(len(goals), dtype=np.bool_)
     for k in range(len(goals)):
         free_goal[k] = _clear(goals[k], arm, obs, cap, padding, fine, work, cgoals[k])
     stats[0] += 1 + len(goals)
     if not free_goal.any():
-        return GOALS_BLOCKED, empty, 0, stats[0]
+        return GOALS_BLOCKED, empty, cempty, np.nan, 0, stats[0]
     k = _straight_goal(start, goals, cstart, cgoals, free_goal, arm, obs, cap, padding, fine, min_bound, max_evals,
                        work, stats)
     if k >= 0:  # the straight segment first
-        path = np.empty((2, nq))
-        path[0], path[1] = start, goals[k]
-        return FOUND, path, 0, stats[0]
+        path, C = np.empty((2, nq)), np.empty((2, ncomp))
+        path[0], path[1], C[0], C[1] = start, goals[k], cstart, cgoals[k]
+        return FOUND, path, C, np.sqrt(((goals[k] - start) ** 2).sum()), 0, stats[0]
     nodes, parents, clears, proven, dead, sizes = _new_trees(start, cstart, goals, cgoals, free_goal, max_nodes)
     target, new, cnew, dq, still = np.empty(nq), np.empty(nq), np.empty(ncomp), np.empty(nq), np.zeros(nq)
     for it in range(1, max_iter + 1):
@@ -386,7 +383,7 @@ def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: 
         for j in range(nq):
             target[j] = lower[j] + rng_next(seed) * (upper[j] - lower[j])
         if sizes[a] >= max_nodes or sizes[b] >= max_nodes:
-            return TREE_FULL, empty, it, stats[0]
+            return TREE_FULL, empty, cempty, np.nan, it, stats[0]
         ia, _ = _extend(nodes[a], parents[a], clears[a], proven[a], dead[a], sizes[a], target, step, arm, obs, cap,
                         padding, fine, min_bound, work, new, cnew, stats, dq, still)
         if ia < 0:
@@ -399,22 +396,24 @@ def rrt_connect(start: np.ndarray, goals: np.ndarray, lower: np.ndarray, upper: 
             if ib < 0:
                 break
             sizes[b] += 1
-            if reached:  # the trees join: the path is returned once each of its edges is proven
-                if _joined_proven(nodes, parents, clears, proven, dead, sizes, a, ia, ib, arm, obs, cap, padding, fine,
-                                  min_bound, max_evals, work, stats):
-                    return FOUND, _joined_path(nodes, parents, a, ia, ib), it, stats[0]
+            if reached:  # the trees join: the path is returned once each edge it keeps is proven
+                ok, path, C, length = _joined_shortcut(nodes, parents, clears, proven, dead, sizes, a, ia, ib, arm, obs,
+                                                       cap, padding, fine, min_bound, max_evals, work, stats)
+                if ok:
+                    return FOUND, path, C, length, it, stats[0]
                 break
-    return NOT_FOUND, empty, max_iter, stats[0]
+    return NOT_FOUND, empty, cempty, np.nan, max_iter, stats[0]
 
 
 @njit(cache=True)
-def _farthest_visible(path: np.ndarray, C: np.ndarray, arm: tuple, obs: tuple, cap: float, padding: float,
-                      fine: float, min_bound: float, max_evals: int, work: tuple, stats: np.ndarray) -> tuple:
-    """(path, clearances) keeping the start and jumping from each kept waypoint to the farthest later one
-    in proven straight sight."""
+def _farthest_visible(path: np.ndarray, C: np.ndarray, edge_proven: np.ndarray, arm: tuple, obs: tuple, cap: float,
+                      padding: float, fine: float, min_bound: float, max_evals: int, work: tuple,
+                      stats: np.ndarray) -> tuple:
+    """(path, clearances, -1), keeping the start and jumping from each kept waypoint to the farthest later
+    one in proven straight sight; a segment of the path itself (``edge_proven[k]``: waypoint k to k + 1)
+    is proven only where it is kept and not proven yet (then ``edge_proven[k]`` is set). When such a
+    proof fails: (path, C, k) as given."""
     K = len(path)
-    if K < 3:
-        return path, C
     keep = np.zeros(K, dtype=np.bool_)
     keep[0] = True
     i = 0
@@ -427,9 +426,16 @@ def _farthest_visible(path: np.ndarray, C: np.ndarray, arm: tuple, obs: tuple, c
             if ok:
                 nxt = j
                 break
+        if nxt == i + 1 and not edge_proven[i]:
+            ok, evals = prove_segment(path[i], path[i + 1], C[i], C[i + 1], arm, obs, cap, padding, fine, min_bound,
+                                      max_evals, work)
+            stats[0] += evals
+            if not ok:
+                return path, C, i
+            edge_proven[i] = True
         keep[nxt] = True
         i = nxt
-    return path[keep].copy(), C[keep].copy()
+    return path[keep].copy(), C[keep].copy(), -1
 
 
 @njit(cache=True, inline="always")
@@ -476,19 +482,14 @@ def _splice(path: np.ndarray, C: np.ndarray, i: int, j: int, pa: np.ndarray, ca:
 
 
 @njit(cache=True)
-def simplify(path: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs: tuple, cap: float,
+def simplify(path: np.ndarray, C: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs: tuple, cap: float,
              padding: float, fine: float, min_bound: float, max_evals: int) -> tuple:
-    """(shorter path, points evaluated): module docstring. Every segment of the result is proven."""
+    """(shorter path, points evaluated) of a proven path with its waypoints' clearances ``C`` (as
+    :func:`rrt_connect` returns them): module docstring. Every segment of the result is proven."""
     nq = path.shape[1]
     ncomp = arm[8].shape[0]
     work = proof_work(arm, obs, max_evals)
     stats = np.zeros(1, dtype=np.int64)
-    K = len(path)
-    C = np.empty((K, ncomp))
-    for k in range(K):
-        _clear(path[k], arm, obs, cap, padding, fine, work, C[k])
-    stats[0] += K
-    path, C = _farthest_visible(path, C, arm, obs, cap, padding, fine, min_bound, max_evals, work, stats)
     pa, pb = np.empty(nq), np.empty(nq)
     ca, cb = np.empty(ncomp), np.empty(ncomp)
     spliced = False
@@ -522,5 +523,6 @@ def simplify(path: np.ndarray, attempts: int, seed: np.ndarray, arm: tuple, obs:
             path, C = _splice(path, C, i, j, pa, ca, pb, cb)
             spliced = True
     if spliced:  # the pass is deterministic: on the path it made itself, it would find exactly its own jumps
-        path, C = _farthest_visible(path, C, arm, obs, cap, padding, fine, min_bound, max_evals, work, stats)
+        path, C, _ = _farthest_visible(path, C, np.ones(len(path) - 1, dtype=np.bool_), arm, obs, cap, padding, fine,
+                                       min_bound, max_evals, work, stats)
     return path, stats[0]

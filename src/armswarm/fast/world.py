@@ -224,14 +224,15 @@ class FastWorld:
             return FastPath(planning.START_BLOCKED, None, np.nan, 0, 0, time.perf_counter() - t0)
         state = np.array([_mixed_seed(seed)], dtype=np.uint64)
         args = (self._arm, self.obs, self.cap, self.padding, self.fine, self.min_bound, self.max_evals)
-        status, raw, iterations, evals = planning.rrt_connect(
+        status, found, clearances, raw_length, iterations, evals = planning.rrt_connect(
             start, goals, lower, upper, float(step), int(max_iter), int(max_nodes), state, self.fast_arm.planar,
             RETREAT_STEP_PER_REACH * self.fast_arm.reach, *args)
         if status != planning.FOUND:
             return FastPath(int(status), None, np.nan, int(iterations), int(evals), time.perf_counter() - t0)
-        raw_length = float(np.linalg.norm(np.diff(raw, axis=0), axis=1).sum())
-        path, more = planning.simplify(raw, int(shortcut_attempts), state, *args) if len(raw) > 2 else (raw, 0)
-        return FastPath(int(status), path, raw_length, int(iterations), int(evals + more), time.perf_counter() - t0)
+        path, more = planning.simplify(found, clearances, int(shortcut_attempts), state, *args) if len(found) > 2 \
+            else (found, 0)
+        return FastPath(int(status), path, float(raw_length), int(iterations), int(evals + more),
+                        time.perf_counter() - t0)
 
     def prove_arcs(self, arcs: np.ndarray) -> tuple[np.ndarray, int]:
         """Prove constant-acceleration arcs (K, 3, nq): (start, velocity, acceleration) per unit of a
