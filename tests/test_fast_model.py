@@ -718,13 +718,21 @@ def test_a_segment_through_a_box_is_not_proven_and_a_short_free_one_is():
     assert world.fast.certify(np.array([a, near])) and not world.fast.certify(np.array([a, b]))
 
 
-def _joined_trees(start_side: np.ndarray, goal_side: np.ndarray, start_proven: list[bool], fast) -> tuple:
+def _joined_trees(start_side: np.ndarray, goal_side: np.ndarray, start_proven: list[bool], fast,
+                  goal_proven: list[bool] | None = None) -> tuple:
     """Two hand-built chains that join: the start tree's root ... its newest node, and the goal tree's root ...
     a node at that same configuration; (nodes, parents, clearances, proven, dead, sizes) as rrt_connect keeps them."""
+    goal_proven = [True] * len(goal_side) if goal_proven is None else goal_proven
     trees = []
-    for side, proven in ((start_side, start_proven), (goal_side, [True] * len(goal_side))):
-        n = len(side)
-        trees.append((side.copy(), np.arange(-1, n - 1), fast.clearances(side), np.array(proven), np.zeros(n, bool)))
+    for side, proven in ((start_side, start_proven), (goal_side, goal_proven)):
+        n, room = len(side), 8  # room beyond the nodes, as in rrt_connect (proven there: a wrong index reads True)
+        nodes, clear = np.zeros((room, side.shape[1])), np.zeros((room, fast.n_components))
+        nodes[:n], clear[:n] = side, fast.clearances(side)
+        parents = np.full(room, -1)
+        parents[:n] = np.arange(-1, n - 1)
+        flags = np.ones(room, dtype=bool)
+        flags[:n] = proven
+        trees.append((nodes, parents, clear, flags, np.zeros(room, dtype=bool)))
     return (*(tuple(t[k] for t in trees) for k in range(5)), np.array([len(start_side), len(goal_side)]))
 
 
@@ -746,16 +754,23 @@ def test_a_joined_path_proves_a_tree_edge_only_where_it_keeps_it_and_a_failing_e
                                                                 fast)
     ok, _, _, length = planning._joined_shortcut(nodes, parents, clears, proven, dead, sizes, 0, 1, 1, *args)
     assert not ok and length == pytest.approx(2.05)
-    assert dead[0].tolist() == [False, True] and not dead[1].any() and stats[0] > 0
+    assert dead[0][:2].tolist() == [False, True] and not dead[1].any() and stats[0] > 0
     assert planning._nearest(nodes[0], dead[0], 2, np.array([1.02, 0, 0, 0, 0])) == 0  # the dead are never extended
+    # the same on the goal side, the two trees numbering the joined node differently: the start tree a -> e -> f -> d
+    # (near a), the goal tree c -> d (through the box, unproven): the path a, e, f, d, c needs d -> c, the goal
+    # tree's edge of its node 1 (node 3 of the start tree)
+    e, f, d = np.array([-0.97, 0, 0, 0, 0]), np.array([-0.94, 0, 0, 0, 0]), np.array([-0.9, 0, 0, 0, 0])
+    nodes, parents, clears, proven, dead, sizes = _joined_trees(np.array([a, e, f, d]), np.array([c, d]),
+                                                                [True] * 4, fast, [True, False])
+    ok, _, _, _ = planning._joined_shortcut(nodes, parents, clears, proven, dead, sizes, 1, 1, 3, *args)
+    assert not ok and dead[1][:2].tolist() == [False, True] and not dead[0].any()
     # the start tree a -> b (unproven) -> d, d near a: the shortcut a -> d passes b by, so a -> b is never proven
-    d = np.array([-0.9, 0, 0, 0, 0])
     nodes, parents, clears, proven, dead, sizes = _joined_trees(np.array([a, b, d]), np.array([d, d]),
                                                                 [True, False, True], fast)
     ok, path, clearances, _ = planning._joined_shortcut(nodes, parents, clears, proven, dead, sizes, 0, 2, 1, *args)
-    assert ok and not dead[0].any() and proven[0].tolist() == [True, False, True]
+    assert ok and not dead[0].any() and proven[0][:3].tolist() == [True, False, True]
     np.testing.assert_array_equal(path, [a, d])
-    np.testing.assert_array_equal(clearances, fast.clearances(path))
+    np.testing.assert_array_equal(clearances, fast.clearances(path))  # the nodes' own
     dense = a + np.linspace(0.0, 1.0, 201)[:, None] * (d - a)  # the path kept, checked on the exact geometry
     assert not robot.in_collision(dense, scene).any()
 

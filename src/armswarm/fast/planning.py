@@ -44,8 +44,11 @@ RETREAT_DAMPING = 0.05
 # A step that cannot be proven is tried again at this fraction of its length.
 SHORT_STEP = 0.25
 # A tree edge's proof stops after this many points: an edge it neither proves nor refutes joins the tree
-# unproven, and is proven in full only when a path through it joins the trees (most edges never do).
-LAZY_EVALS = 8
+# unproven, and is proven in full only where the joined path keeps it (most edges never lie on it). On
+# MotionBenchMaker (the path stage, paired, against 8 points with every edge of the joined path proven):
+# 8 points 0.95x, 4 points 0.74x, 3 the same as 4, 2 0.78x; 1 0.83x at the median but 1.4x in the mean (too
+# many edges refuted only when the trees join).
+LAZY_EVALS = 4
 
 
 @njit(cache=True)
@@ -138,7 +141,8 @@ def _kill(parent: np.ndarray, dead: np.ndarray, size: int, k: int) -> None:
 @njit(cache=True)
 def _joined_nodes(parents: tuple, a: int, ia: int, ib: int) -> tuple:
     """The path through node ``ia`` of tree ``a`` and node ``ib`` of the other (the same configuration),
-    start ... goal, as (tree, node) per waypoint (the joined configuration once, from the start tree)."""
+    start ... goal: (tree, node) per waypoint (the joined configuration once, from the start tree), and
+    (tree, child node) per edge (waypoint k to k + 1: the edge from that child to its parent)."""
     s0, s1 = (ia, ib) if a == 0 else (ib, ia)
     n0, k = 0, s0
     while k >= 0:
@@ -150,15 +154,19 @@ def _joined_nodes(parents: tuple, a: int, ia: int, ib: int) -> tuple:
         k = parents[1][k]
     K = n0 + n1 - 1
     tree, node = np.zeros(K, dtype=np.int64), np.empty(K, dtype=np.int64)
+    edge_tree, edge_child = np.zeros(K - 1, dtype=np.int64), np.empty(K - 1, dtype=np.int64)
     k = s0
-    for r in range(n0 - 1, -1, -1):  # the start tree's branch, root first
+    for r in range(n0 - 1, -1, -1):  # the start tree's branch, root first: an edge's child is its later end
         node[r] = k
+        if r > 0:
+            edge_child[r - 1] = k
         k = parents[0][k]
-    k = parents[1][s1]
-    for r in range(n0, K):  # then the goal tree's, after the joined node
-        tree[r], node[r] = 1, k
+    k = s1
+    for r in range(n0, K):  # then the goal tree's, after the joined node: an edge's child is its earlier end
+        edge_tree[r - 1], edge_child[r - 1] = 1, k  # (the first: the joined node as the goal tree has it)
         k = parents[1][k]
-    return tree, node
+        tree[r], node[r] = 1, k
+    return tree, node, edge_tree, edge_child
 
 
 @njit(cache=True)
@@ -169,18 +177,15 @@ def _joined_shortcut(nodes: tuple, parents: tuple, clears: tuple, proven: tuple,
     the trees join (``ia`` of tree ``a``, ``ib`` of the other) after :func:`_farthest_visible`, which
     proves a tree edge only where it keeps it. An edge that fails its proof dies with its subtree: not
     ok, and the trees grow on."""
-    tree, node = _joined_nodes(parents, a, ia, ib)
+    tree, node, edge_tree, edge_child = _joined_nodes(parents, a, ia, ib)
     K, nq, ncomp = len(tree), nodes[0].shape[1], clears[0].shape[1]
     path, C = np.empty((K, nq)), np.empty((K, ncomp))
-    edge_tree, edge_child = np.empty(K - 1, dtype=np.int64), np.empty(K - 1, dtype=np.int64)
     edge_proven = np.empty(K - 1, dtype=np.bool_)
     length = 0.0
     for r in range(K):
         path[r], C[r] = nodes[tree[r]][node[r]], clears[tree[r]][node[r]]
-        if r > 0:  # edge r - 1: its child is the later waypoint in the start tree, the earlier in the goal tree
-            t = tree[r]
-            edge_tree[r - 1], edge_child[r - 1] = t, node[r] if t == 0 else node[r - 1]
-            edge_proven[r - 1] = proven[t][edge_child[r - 1]]
+        if r > 0:
+            edge_proven[r - 1] = proven[edge_tree[r - 1]][edge_child[r - 1]]
             length += np.sqrt(((path[r] - path[r - 1]) ** 2).sum())
     kept, kept_c, failed = _farthest_visible(path, C, edge_proven, arm, obs, cap, padding, fine, min_bound, max_evals,
                                              work, stats)
