@@ -138,6 +138,19 @@ def _scalar(value: Any, what: str) -> float:
 Piece = tuple[coal.CollisionGeometry, pin.SE3]
 
 
+def world_box(shape: coal.CollisionGeometry, rotation: np.ndarray, translation: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi): the world-frame axis-aligned box of a coal shape placed by (rotation, translation),
+    from its local box (computed here): the centre moved, the half sides through |R|."""
+    shape.computeLocalAABB()
+    aabb = shape.aabb_local
+    lo, hi = np.asarray(aabb.min_, dtype=float), np.asarray(aabb.max_, dtype=float)
+    rotation = np.asarray(rotation, dtype=float)
+    center = rotation @ (0.5 * (lo + hi)) + np.asarray(translation, dtype=float)
+    half = np.abs(rotation) @ (0.5 * (hi - lo))
+    return center - half, center + half
+
+
 @dataclass(frozen=True)
 class Obstacle:
     """Base of all obstacles: a rigid shape at ``center`` with ``rotation`` in the world frame."""
@@ -166,16 +179,8 @@ class Obstacle:
         """(P, 2, 3): each piece's axis-aligned bounding box (lo, hi) in the world frame (built once, read-only)."""
         cached = self.__dict__.get("_piece_boxes")
         if cached is None:
-            boxes = []
-            for geometry, placement in self.pieces():
-                geometry.computeLocalAABB()
-                aabb = geometry.aabb_local
-                lo, hi = np.asarray(aabb.min_, dtype=float), np.asarray(aabb.max_, dtype=float)
-                rotation = placement.rotation
-                # the world box of a rotated box: its centre moved, its half sides through |R|
-                center = rotation @ (0.5 * (lo + hi)) + placement.translation
-                half = np.abs(rotation) @ (0.5 * (hi - lo))
-                boxes.append((center - half, center + half))
+            boxes = [world_box(geometry, placement.rotation, placement.translation)
+                     for geometry, placement in self.pieces()]
             cached = np.array(boxes, dtype=float).reshape(-1, 2, 3)
             cached.flags.writeable = False
             object.__setattr__(self, "_piece_boxes", cached)

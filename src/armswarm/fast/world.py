@@ -21,6 +21,7 @@ from typing import Any
 import coal
 import numpy as np
 
+from ..obstacles import world_box
 from . import kernels
 from .geometry import ObstacleShape, UnsupportedGeometry, obstacle_of
 from .model import FastArm
@@ -118,12 +119,7 @@ class FastWorld:
         for obj in world.robot.collision_model.geometryObjects:
             if obj.parentJoint != 0 or not len(world.pieces):
                 continue
-            obj.geometry.computeLocalAABB()
-            box = obj.geometry.aabb_local
-            corners = np.array([[x, y, z] for x in (box.min_[0], box.max_[0]) for y in (box.min_[1], box.max_[1])
-                                for z in (box.min_[2], box.max_[2])])
-            corners = corners @ obj.placement.rotation.T + obj.placement.translation
-            lo, hi = corners.min(axis=0), corners.max(axis=0)
+            lo, hi = world_box(obj.geometry, obj.placement.rotation, obj.placement.translation)
             boxes = world.piece_boxes
             apart = np.linalg.norm(np.maximum(np.maximum(boxes[:, 0] - hi, lo - boxes[:, 1]), 0.0), axis=1)
             here = coal.Transform3s(obj.placement.rotation, obj.placement.translation)
